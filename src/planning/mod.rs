@@ -1,0 +1,1 @@
+//! Receding-horizon trajectory planner (42).

@@ -1,0 +1,1 @@
+//! UAV dynamics (11)–(12), tracking controller (15), references.
