@@ -27,13 +27,20 @@ pub struct CostMap {
 
 impl CostMap {
     pub fn new(steps: usize, nx: usize, ny: usize) -> Self {
-        Self { steps, nx, ny, values: vec![0.0; steps * nx * ny] }
+        Self {
+            steps,
+            nx,
+            ny,
+            values: vec![0.0; steps * nx * ny],
+        }
     }
 
     #[track_caller]
     fn offset(&self, k: usize, m: usize, n: usize) -> usize {
         assert!(
-            (1..=self.steps).contains(&k) && (1..=self.nx).contains(&m) && (1..=self.ny).contains(&n),
+            (1..=self.steps).contains(&k)
+                && (1..=self.nx).contains(&m)
+                && (1..=self.ny).contains(&n),
             "cost map index (k={k}, m={m}, n={n}) outside 1..={}, 1..={}, 1..={}",
             self.steps,
             self.nx,
@@ -65,7 +72,9 @@ impl CostMap {
     /// (an infinite `1/σ_min`) map to 1, the worst cost. A constant map becomes all 0.
     pub fn normalized(&self) -> CostMap {
         let finite = self.values.iter().copied().filter(|v| v.is_finite());
-        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
         let span = hi - lo;
         let values = self
             .values
@@ -116,14 +125,19 @@ impl CostMap {
     /// every `(k, m, n)` must appear exactly once.
     pub fn read_csv<R: BufRead>(r: R) -> Result<CostMap, CostMapError> {
         let mut lines = r.lines().enumerate();
-        let (_, header) = lines.next().ok_or_else(|| CostMapError::Parse { line: 1, reason: "empty file".into() })?;
+        let (_, header) = lines.next().ok_or_else(|| CostMapError::Parse {
+            line: 1,
+            reason: "empty file".into(),
+        })?;
         let header = header?;
         let cols: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
         let find = |name: &str| {
-            cols.iter().position(|c| c == name).ok_or_else(|| CostMapError::Parse {
-                line: 1,
-                reason: format!("header `{header}` has no column `{name}` (expected k,m,n,U)"),
-            })
+            cols.iter()
+                .position(|c| c == name)
+                .ok_or_else(|| CostMapError::Parse {
+                    line: 1,
+                    reason: format!("header `{header}` has no column `{name}` (expected k,m,n,U)"),
+                })
         };
         let (ik, im, in_, iu) = (find("k")?, find("m")?, find("n")?, find("U")?);
         let mut rows = Vec::new();
@@ -135,20 +149,32 @@ impl CostMap {
             let lineno = i + 1;
             let f: Vec<&str> = line.split(',').map(str::trim).collect();
             let get = |j: usize, name: &str| -> Result<&str, CostMapError> {
-                f.get(j).copied().ok_or_else(|| CostMapError::Parse { line: lineno, reason: format!("missing column `{name}`") })
+                f.get(j).copied().ok_or_else(|| CostMapError::Parse {
+                    line: lineno,
+                    reason: format!("missing column `{name}`"),
+                })
             };
             let idx = |j: usize, name: &str| -> Result<usize, CostMapError> {
                 let s = get(j, name)?;
                 match s.parse::<usize>() {
                     Ok(v) if v >= 1 => Ok(v),
-                    _ => Err(CostMapError::Parse { line: lineno, reason: format!("`{name}` = `{s}` is not a 1-based index") }),
+                    _ => Err(CostMapError::Parse {
+                        line: lineno,
+                        reason: format!("`{name}` = `{s}` is not a 1-based index"),
+                    }),
                 }
             };
             let (k, m, n) = (idx(ik, "k")?, idx(im, "m")?, idx(in_, "n")?);
             let s = get(iu, "U")?;
-            let u: f64 = s.parse().map_err(|_| CostMapError::Parse { line: lineno, reason: format!("`U` = `{s}` is not a number") })?;
+            let u: f64 = s.parse().map_err(|_| CostMapError::Parse {
+                line: lineno,
+                reason: format!("`U` = `{s}` is not a number"),
+            })?;
             if u.is_nan() {
-                return Err(CostMapError::Parse { line: lineno, reason: "`U` is NaN".into() });
+                return Err(CostMapError::Parse {
+                    line: lineno,
+                    reason: "`U` is NaN".into(),
+                });
             }
             rows.push((lineno, k, m, n, u));
         }
@@ -163,7 +189,10 @@ impl CostMap {
         for (lineno, k, m, n, u) in rows {
             let o = map.offset(k, m, n);
             if seen[o] {
-                return Err(CostMapError::Parse { line: lineno, reason: format!("(k={k}, m={m}, n={n}) appears twice") });
+                return Err(CostMapError::Parse {
+                    line: lineno,
+                    reason: format!("(k={k}, m={m}, n={n}) appears twice"),
+                });
             }
             seen[o] = true;
             map.values[o] = u;

@@ -1,0 +1,121 @@
+//! Cost approximator and planner-horizon parameters (Table II and `PAPER-SCENARIO.md`
+//! §8, which fixes the values Table II lost).
+use serde::{Deserialize, Serialize};
+
+use crate::grid::Grid;
+
+/// The measure that turns the extended Gramian `W̃` of an area into a cost `U_kmn`
+/// (lower is better for the planner, which minimises (42)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measure {
+    /// (40) as written: `U = 1/σ_min(W̃)`.
+    InverseSigmaMin,
+    /// `1/λ_min(W̃ + Π)` with the observer's prior information `Π`.
+    InverseSigmaMinPrior,
+    /// D-optimal: `U = −log det(W̃ + Π)`.
+    LogDet,
+    /// A-optimal: `U = tr((W̃ + Π)⁻¹)`.
+    TraceInverse,
+    /// Persistency of excitation (Assumption 5): `U = −λ_min(W̃_θθ)`.
+    ThetaBlockMinEig,
+    /// Trace of the leak-rate block of the predicted posterior covariance
+    /// `((W̃ + Π)⁻¹)_θθ`.
+    ThetaPosteriorTrace,
+    /// Sensitivity energy: `U = −‖C(Q_mn) Ψ‖²`, measure where `c` is most sensitive to `θ`.
+    Sensitivity,
+}
+
+/// Which time the future part of (39) is referred to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GramianReference {
+    /// (41): both parts use `Φ̃(τ, t₀)`, `t₀ = max(0, t − T_H)` (default, §8).
+    #[default]
+    PastStart,
+    /// The literal (39): the future part uses `Φ̃(τ, t)`.
+    Now,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CostMapSettings {
+    pub measure: Measure,
+    /// Areas of side `D_xy = γ_xy d_xy` (Table II: γ_xy = 1).
+    pub gamma_xy: usize,
+    /// Planner step `D_t` in s (§8 default 5).
+    pub dt_plan: f64,
+    /// Future horizon `N_H` in planner steps (§8 default 8).
+    pub steps: usize,
+    /// Past horizon `T_H` in s (§8 default 40).
+    pub t_past: f64,
+    /// Quadrature step of the Gramian integrals in s.
+    pub quadrature_dt: f64,
+    pub reference: GramianReference,
+    /// Prior variance of each leak rate in the prior information `Π = blkdiag(P₃⁻¹,
+    /// I/σ_θ²)`, (g s⁻¹)².
+    pub prior_theta_variance: f64,
+}
+
+impl Default for CostMapSettings {
+    fn default() -> Self {
+        Self {
+            measure: Measure::ThetaPosteriorTrace,
+            gamma_xy: 1,
+            dt_plan: 5.0,
+            steps: 8,
+            t_past: 40.0,
+            quadrature_dt: 0.5,
+            reference: GramianReference::PastStart,
+            prior_theta_variance: 1.0,
+        }
+    }
+}
+
+impl CostMapSettings {
+    /// `Err((key, reason))` for the first bad field.
+    pub fn validate(&self, grid: &Grid) -> Result<(), (String, String)> {
+        if self.gamma_xy == 0 || grid.nx % self.gamma_xy != 0 || grid.ny % self.gamma_xy != 0 {
+            return Err((
+                "gamma_xy".into(),
+                format!(
+                    "must be a positive divisor of both N_x = {} and N_y = {}, got {}",
+                    grid.nx, grid.ny, self.gamma_xy
+                ),
+            ));
+        }
+        for (k, v) in [
+            ("dt_plan", self.dt_plan),
+            ("quadrature_dt", self.quadrature_dt),
+            ("prior_theta_variance", self.prior_theta_variance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((k.into(), format!("must be positive and finite, got {v}")));
+            }
+        }
+        if !(self.t_past.is_finite() && self.t_past >= 0.0) {
+            return Err((
+                "t_past".into(),
+                format!("must be non-negative, got {}", self.t_past),
+            ));
+        }
+        if self.steps == 0 {
+            return Err((
+                "steps".into(),
+                "the future horizon needs at least one step".into(),
+            ));
+        }
+        if self.quadrature_dt > self.dt_plan {
+            return Err((
+                "quadrature_dt".into(),
+                format!("must not exceed dt_plan = {}", self.dt_plan),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Areas per side `(N_x/γ_xy, N_y/γ_xy)`.
+    pub fn areas(&self, grid: &Grid) -> (usize, usize) {
+        (grid.nx / self.gamma_xy, grid.ny / self.gamma_xy)
+    }
+}

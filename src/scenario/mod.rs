@@ -1,0 +1,93 @@
+//! Scenario files: every parameter of `PAPER-SCENARIO.md` in one typed TOML document.
+//!
+//! Loading is two steps: deserialisation (`deny_unknown_fields` everywhere, so an
+//! unknown or misspelt key is an error, and `serde_path_to_error` gives the key path of
+//! a wrong type) and [`Scenario::validate`], which checks values and their relations
+//! (spacing positive, grid large enough, sources inside the domain, times ordered, …).
+//! Every error names the file, the key path and the reason; nothing panics on input.
+mod spec;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+pub use spec::*;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{file}: {message}")]
+    Syntax { file: String, message: String },
+    #[error("{file}: `{key}`: {reason}")]
+    Invalid {
+        file: String,
+        key: String,
+        reason: String,
+    },
+}
+
+impl Scenario {
+    /// Read, parse and validate a scenario file. Relative file references inside it
+    /// (forcing data, tracks) are resolved against the file's folder.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut s = Self::from_toml_str(&text, &path.display().to_string())?;
+        s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        s.validate_named(&path.display().to_string())?;
+        Ok(s)
+    }
+
+    /// Parse a scenario from TOML text (`file` names it in errors) and validate it.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        let de = toml::Deserializer::parse(text).map_err(|e| ScenarioError::Syntax {
+            file: file.into(),
+            message: e.to_string(),
+        })?;
+        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let key = e.path().to_string();
+            let inner = e.into_inner();
+            let msg = inner.message().to_string();
+            let at = inner
+                .span()
+                .map(|sp| {
+                    format!(
+                        " (line {})",
+                        text[..sp.start.min(text.len())].lines().count().max(1)
+                    )
+                })
+                .unwrap_or_default();
+            ScenarioError::Invalid {
+                file: file.into(),
+                key: if key == "." {
+                    "(top level)".into()
+                } else {
+                    key
+                },
+                reason: format!("{msg}{at}"),
+            }
+        })?;
+        s.validate_named(file)?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML (every default filled in): what a run embeds in its outputs.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("# scenario could not be serialised: {e}\n"))
+    }
+
+    /// The shipped paper scenario, `scenarios/paper.toml`, compiled in.
+    pub fn paper() -> Scenario {
+        Self::from_toml_str(
+            include_str!("../../scenarios/paper.toml"),
+            "scenarios/paper.toml",
+        )
+        .expect("the shipped paper scenario is valid")
+    }
+}
