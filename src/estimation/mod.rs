@@ -1,5 +1,7 @@
 //! State and parameter estimation, Section III-B: the adaptive observer of Zhang
 //! (2002) with the Riccati gain (33)–(34).
+mod observer;
 mod settings;
 
+pub use observer::{AdaptiveObserver, ObserverError};
 pub use settings::ObserverSettings;

@@ -1,0 +1,439 @@
+//! The adaptive observer of Zhang (2002) as used in the paper, (18)–(24), (33)–(34):
+//!
+//! ```text
+//! Ψ̇  = A_cl Ψ + B                                   (20)
+//! ż̂  = A_cl ẑ + L y + g                              (23)   (g: known boundary term)
+//! θ̂̇  = γ Ψᵀ Cᵀ (y − C ẑ − C Ψ θ̂)                    (24)
+//! L   = P₃ Cᵀ R₃⁻¹,  A_cl = A − L C                  (33)
+//! Ṗ₃  = A P₃ + P₃ Aᵀ + Q₃ − P₃ Cᵀ R₃⁻¹ C P₃          (34)
+//! ĉ   = ẑ + Ψ θ̂
+//! ```
+//!
+//! # Integration scheme
+//! The system is stiff where it is measured: with `P₃(0) = 100 I` the injection
+//! `−L C` has eigenvalues near `−100 s⁻¹`, and `γ ΨᵀCᵀCΨ` grows with `Ψ` to hundreds of
+//! s⁻¹; the open-loop part `A(t)` is slow (spectral radius ≈ 0.2 s⁻¹ on the paper grid).
+//! The right-hand side is split into a *time* flow `𝒜` (`ż = A z + g`, `Ψ̇ = A Ψ + B`,
+//! `Ṗ = A P + P Aᵀ + Q`, θ̂ frozen) and a *measurement* flow `ℳ` (the terms with `C`),
+//! and one step of length `h` is the symmetric (Strang) composition
+//! `ℳ_θ(h/2) ℳ_z(h/2) 𝒜(h) ℳ_z(h/2) ℳ_θ(h/2)`, second-order accurate.
+//!
+//! - `𝒜(h)` is classical RK4 with `A`, `B`, `g` at `t`, `t + h/2`, `t + h` — the same
+//!   operators as the true process.
+//! - `ℳ_z(τ)` is solved *exactly* for `C`, `y` frozen: in information form
+//!   `d(P⁻¹)/dt = CᵀR⁻¹C` and `d(P⁻¹ z)/dt = CᵀR⁻¹ y`, which is a Kalman update with
+//!   noise covariance `R/τ`: `S = C P Cᵀ + R/τ`, `K = P Cᵀ S⁻¹`, `ẑ ← ẑ + K (y − C ẑ)`,
+//!   `Ψ ← Ψ − K C Ψ`, `P ← P − K S Kᵀ`. This maps an SPD `P` to an SPD `P` for any `τ`
+//!   (it is `(P⁻¹ + τ CᵀR⁻¹C)⁻¹`), so `P₃` stays positive definite by construction; it
+//!   is re-symmetrised after every update and its smallest eigenvalue is checked at
+//!   intervals (`ObserverError::NotPositiveDefinite`).
+//! - `ℳ_θ(τ)` is the linear ODE `θ̂̇ = b − G θ̂` with `G = γ (CΨ)ᵀ(CΨ)`,
+//!   `b = γ (CΨ)ᵀ(y − C ẑ)` frozen, solved exactly in the eigenbasis of `G`:
+//!   `u_i ← e^{−λ_i τ} u_i + τ φ₁(−λ_i τ) β_i`, `φ₁(x) = (eˣ − 1)/x`.
+//!
+//! A UAV outside the domain or a dropped sample is a zero row of `C`; zero rows are
+//! skipped, so the observer runs on what it has. After construction a step allocates
+//! only the small `m × m` and `N_θ × N_θ` factorisations.
+use faer::{Mat, Side};
+
+use super::ObserverSettings;
+use crate::process::Operators;
+use crate::sensing::{MeasurementMatrix, SensorRow};
+
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum ObserverError {
+    #[error(
+        "observer: P₃ lost positive definiteness at t = {t} s (smallest eigenvalue {lambda_min:e})"
+    )]
+    NotPositiveDefinite { t: f64, lambda_min: f64 },
+    #[error("observer: non-finite estimate at t = {t} s ({what})")]
+    NonFinite { t: f64, what: &'static str },
+    #[error("observer: eigen-decomposition failed at t = {t} s ({what})")]
+    Decomposition { t: f64, what: &'static str },
+}
+
+/// The observer's state and its preallocated workspace.
+pub struct AdaptiveObserver {
+    pub settings: ObserverSettings,
+    /// Current time (s).
+    pub t: f64,
+    /// `ẑ` (23).
+    pub z_hat: Vec<f64>,
+    /// `Ψ` (20), `n × N_θ`.
+    pub psi: Mat<f64>,
+    /// `θ̂` (24).
+    pub theta_hat: Vec<f64>,
+    /// `P₃` (34), `n × n`.
+    pub p3: Mat<f64>,
+    ws: Workspace,
+    steps: usize,
+}
+
+struct Workspace {
+    // RK4 stages for z (n), Ψ (n×p) and P (n×n), and the stage argument.
+    kz: [Vec<f64>; 4],
+    kpsi: [Mat<f64>; 4],
+    kp: [Mat<f64>; 4],
+    z_arg: Vec<f64>,
+    psi_arg: Mat<f64>,
+    p_arg: Mat<f64>,
+    ap: Mat<f64>,
+    // Measurement update: active rows, P Cᵀ (n × m), S (m × m), K (n × m).
+    rows: Vec<SensorRow>,
+    pct: Mat<f64>,
+    kt: Mat<f64>,
+    k: Mat<f64>,
+    innov: Vec<f64>,
+    cpsi: Mat<f64>,
+}
+
+impl AdaptiveObserver {
+    /// Table III initial values: `Ψ(0) = 0`, `ẑ(0) = 0`, `θ̂(0)`, `P₃(0) = p I`.
+    pub fn new(
+        settings: &ObserverSettings,
+        n: usize,
+        n_theta: usize,
+        max_rows: usize,
+        t0: f64,
+    ) -> Self {
+        let mut theta_hat = vec![0.0; n_theta];
+        for (t, v) in theta_hat.iter_mut().zip(&settings.theta_initial) {
+            *t = *v;
+        }
+        let mut p3 = Mat::zeros(n, n);
+        for i in 0..n {
+            p3[(i, i)] = settings.p3_initial;
+        }
+        let ws = Workspace {
+            kz: std::array::from_fn(|_| vec![0.0; n]),
+            kpsi: std::array::from_fn(|_| Mat::zeros(n, n_theta)),
+            kp: std::array::from_fn(|_| Mat::zeros(n, n)),
+            z_arg: vec![0.0; n],
+            psi_arg: Mat::zeros(n, n_theta),
+            p_arg: Mat::zeros(n, n),
+            ap: Mat::zeros(n, n),
+            rows: Vec::with_capacity(max_rows),
+            pct: Mat::zeros(n, max_rows),
+            kt: Mat::zeros(max_rows, n),
+            k: Mat::zeros(n, max_rows),
+            innov: vec![0.0; max_rows],
+            cpsi: Mat::zeros(max_rows, n_theta),
+        };
+        Self {
+            settings: settings.clone(),
+            t: t0,
+            z_hat: vec![0.0; n],
+            psi: Mat::zeros(n, n_theta),
+            theta_hat,
+            p3,
+            ws,
+            steps: 0,
+        }
+    }
+
+    pub fn n(&self) -> usize {
+        self.z_hat.len()
+    }
+
+    /// `ĉ = ẑ + Ψ θ̂` into `out`.
+    pub fn c_hat(&self, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.z_hat[i]
+                + (0..self.theta_hat.len())
+                    .map(|j| self.psi[(i, j)] * self.theta_hat[j])
+                    .sum::<f64>();
+        }
+    }
+
+    /// One step `[t, t + h]`: measurements `(C₀, y₀)` taken at `t` and `(C₁, y₁)` at
+    /// `t + h`, operators at `t`, `t + h/2`, `t + h`.
+    pub fn step(
+        &mut self,
+        ops: [&Operators; 3],
+        h: f64,
+        meas0: (&MeasurementMatrix, &[f64]),
+        meas1: (&MeasurementMatrix, &[f64]),
+    ) -> Result<(), ObserverError> {
+        // ℳ_θ(h/2) ℳ_z(h/2) 𝒜(h) ℳ_z(h/2) ℳ_θ(h/2), applied right to left in time.
+        self.update_theta(meas0.0, meas0.1, 0.5 * h)?;
+        self.update_z(meas0.0, meas0.1, 0.5 * h)?;
+        self.predict(ops, h);
+        self.t += h;
+        self.update_z(meas1.0, meas1.1, 0.5 * h)?;
+        self.update_theta(meas1.0, meas1.1, 0.5 * h)?;
+        self.steps += 1;
+        if !self.theta_hat.iter().all(|v| v.is_finite()) {
+            return Err(ObserverError::NonFinite {
+                t: self.t,
+                what: "θ̂",
+            });
+        }
+        if !self.z_hat.iter().all(|v| v.is_finite()) {
+            return Err(ObserverError::NonFinite {
+                t: self.t,
+                what: "ẑ",
+            });
+        }
+        if self.steps % 50 == 0 {
+            self.check_p3()?;
+        }
+        Ok(())
+    }
+
+    /// Smallest eigenvalue of `P₃`; an error if it is not positive.
+    pub fn check_p3(&self) -> Result<f64, ObserverError> {
+        let ev = self.p3.self_adjoint_eigenvalues(Side::Lower).map_err(|_| {
+            ObserverError::Decomposition {
+                t: self.t,
+                what: "eigenvalues of P₃",
+            }
+        })?;
+        let lmin = ev.first().copied().unwrap_or(f64::NAN);
+        if !(lmin > 0.0) {
+            return Err(ObserverError::NotPositiveDefinite {
+                t: self.t,
+                lambda_min: lmin,
+            });
+        }
+        Ok(lmin)
+    }
+
+    /// The time flow `𝒜(h)` by RK4.
+    fn predict(&mut self, ops: [&Operators; 3], h: f64) {
+        let n = self.n();
+        let p = self.theta_hat.len();
+        let q = self.settings.q;
+        let ws = &mut self.ws;
+        let stage_ops = [ops[0], ops[1], ops[1], ops[2]];
+        let coef = [0.0, 0.5, 0.5, 1.0];
+        for s in 0..4 {
+            let o = stage_ops[s];
+            // Stage argument = state + coef·h·k_{s−1}.
+            let (kz_prev, kpsi_prev, kp_prev) = if s == 0 {
+                (None, None, None)
+            } else {
+                (Some(s - 1), Some(s - 1), Some(s - 1))
+            };
+            for i in 0..n {
+                ws.z_arg[i] = self.z_hat[i] + kz_prev.map_or(0.0, |k| coef[s] * h * ws.kz[k][i]);
+            }
+            for j in 0..p {
+                for i in 0..n {
+                    ws.psi_arg[(i, j)] = self.psi[(i, j)]
+                        + kpsi_prev.map_or(0.0, |k| coef[s] * h * ws.kpsi[k][(i, j)]);
+                }
+            }
+            for j in 0..n {
+                for i in 0..n {
+                    ws.p_arg[(i, j)] =
+                        self.p3[(i, j)] + kp_prev.map_or(0.0, |k| coef[s] * h * ws.kp[k][(i, j)]);
+                }
+            }
+            // k_z = A z + g
+            o.a.mul_vec(&ws.z_arg, &mut ws.kz[s]);
+            for i in 0..n {
+                ws.kz[s][i] += o.g[i];
+            }
+            // k_Ψ = A Ψ + B
+            o.a.mul_mat(ws.psi_arg.as_ref(), ws.kpsi[s].as_mut());
+            for j in 0..p {
+                for i in 0..n {
+                    ws.kpsi[s][(i, j)] += o.b[(i, j)];
+                }
+            }
+            // k_P = A P + (A P)ᵀ + Q
+            o.a.mul_mat(ws.p_arg.as_ref(), ws.ap.as_mut());
+            for j in 0..n {
+                for i in 0..n {
+                    ws.kp[s][(i, j)] = ws.ap[(i, j)] + ws.ap[(j, i)];
+                }
+                ws.kp[s][(j, j)] += q;
+            }
+        }
+        let w = [h / 6.0, h / 3.0, h / 3.0, h / 6.0];
+        for s in 0..4 {
+            for i in 0..n {
+                self.z_hat[i] += w[s] * ws.kz[s][i];
+            }
+            for j in 0..p {
+                for i in 0..n {
+                    self.psi[(i, j)] += w[s] * ws.kpsi[s][(i, j)];
+                }
+            }
+            for j in 0..n {
+                for i in 0..n {
+                    self.p3[(i, j)] += w[s] * ws.kp[s][(i, j)];
+                }
+            }
+        }
+        symmetrize(&mut self.p3);
+    }
+
+    /// `ℳ_z(τ)`: the exact measurement flow of `ẑ`, `Ψ`, `P₃` (a Kalman update with
+    /// noise covariance `R/τ`).
+    #[track_caller]
+    fn update_z(
+        &mut self,
+        c: &MeasurementMatrix,
+        y: &[f64],
+        tau: f64,
+    ) -> Result<(), ObserverError> {
+        let n = self.n();
+        assert_eq!(
+            c.ncols, n,
+            "C has {} columns, the observer {} states",
+            c.ncols, n
+        );
+        assert_eq!(
+            y.len(),
+            c.nrows(),
+            "y has {} entries, C {} rows",
+            y.len(),
+            c.nrows()
+        );
+        let p = self.theta_hat.len();
+        let ws = &mut self.ws;
+        ws.rows.clear();
+        ws.innov.clear();
+        for (r, &yr) in c.rows.iter().zip(y) {
+            if r.len > 0 && ws.rows.len() < ws.pct.ncols() {
+                ws.rows.push(*r);
+                ws.innov.push(yr);
+            }
+        }
+        let m = ws.rows.len();
+        if m == 0 || tau <= 0.0 {
+            return Ok(());
+        }
+        // P Cᵀ (n × m) and S = C P Cᵀ + (R/τ) I.
+        for (k, r) in ws.rows.iter().enumerate() {
+            for i in 0..n {
+                ws.pct[(i, k)] = r.iter().map(|(j, w)| w * self.p3[(i, j)]).sum();
+            }
+        }
+        let mut s = Mat::<f64>::zeros(m, m);
+        for (a, ra) in ws.rows.iter().enumerate() {
+            for b in 0..m {
+                s[(a, b)] = ra.iter().map(|(j, w)| w * ws.pct[(j, b)]).sum();
+            }
+            s[(a, a)] += self.settings.r / tau;
+        }
+        // Innovation y − C ẑ.
+        for (k, r) in ws.rows.iter().enumerate() {
+            ws.innov[k] -= r.dot(&self.z_hat);
+        }
+        let llt = s
+            .llt(Side::Lower)
+            .map_err(|_| ObserverError::NotPositiveDefinite {
+                t: self.t,
+                lambda_min: f64::NAN,
+            })?;
+        // K = P Cᵀ S⁻¹, by solving S Kᵀ = (P Cᵀ)ᵀ.
+        let mut kt = ws.kt.as_mut().submatrix_mut(0, 0, m, n);
+        for i in 0..n {
+            for k in 0..m {
+                kt[(k, i)] = ws.pct[(i, k)];
+            }
+        }
+        use faer::linalg::solvers::Solve;
+        llt.solve_in_place(kt.as_mut());
+        for i in 0..n {
+            for k in 0..m {
+                ws.k[(i, k)] = kt[(k, i)];
+            }
+        }
+        // ẑ ← ẑ + K (y − C ẑ).
+        for i in 0..n {
+            self.z_hat[i] += (0..m).map(|k| ws.k[(i, k)] * ws.innov[k]).sum::<f64>();
+        }
+        // Ψ ← Ψ − K (C Ψ).
+        for (k, r) in ws.rows.iter().enumerate() {
+            for j in 0..p {
+                ws.cpsi[(k, j)] = r.iter().map(|(l, w)| w * self.psi[(l, j)]).sum();
+            }
+        }
+        for j in 0..p {
+            for i in 0..n {
+                self.psi[(i, j)] -= (0..m).map(|k| ws.k[(i, k)] * ws.cpsi[(k, j)]).sum::<f64>();
+            }
+        }
+        // P ← P − K (P Cᵀ)ᵀ  (= P − K S Kᵀ).
+        faer::linalg::matmul::matmul(
+            self.p3.as_mut(),
+            faer::Accum::Add,
+            ws.k.as_ref().subcols(0, m),
+            ws.pct.as_ref().subcols(0, m).transpose(),
+            -1.0,
+            faer::Par::Seq,
+        );
+        symmetrize(&mut self.p3);
+        Ok(())
+    }
+
+    /// `ℳ_θ(τ)`: `θ̂̇ = b − G θ̂`, `G = γ (CΨ)ᵀ(CΨ)`, `b = γ (CΨ)ᵀ(y − C ẑ)`, exactly.
+    fn update_theta(
+        &mut self,
+        c: &MeasurementMatrix,
+        y: &[f64],
+        tau: f64,
+    ) -> Result<(), ObserverError> {
+        let p = self.theta_hat.len();
+        if p == 0 || tau <= 0.0 {
+            return Ok(());
+        }
+        let gamma = self.settings.gamma;
+        let mut g = Mat::<f64>::zeros(p, p);
+        let mut b = vec![0.0; p];
+        for (r, &yr) in c.rows.iter().zip(y) {
+            if r.len == 0 {
+                continue;
+            }
+            let e = yr - r.dot(&self.z_hat);
+            let mut cpsi = [0.0; 16];
+            let cp = &mut cpsi[..p.min(16)];
+            for (j, v) in cp.iter_mut().enumerate() {
+                *v = r.iter().map(|(l, w)| w * self.psi[(l, j)]).sum();
+            }
+            for a in 0..cp.len() {
+                b[a] += gamma * cp[a] * e;
+                for bb in 0..cp.len() {
+                    g[(a, bb)] += gamma * cp[a] * cp[bb];
+                }
+            }
+        }
+        let eig = g
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| ObserverError::Decomposition {
+                t: self.t,
+                what: "γ ΨᵀCᵀCΨ",
+            })?;
+        let v = eig.U();
+        let lam = eig.S().column_vector();
+        // u = Vᵀ θ̂, β = Vᵀ b; u_i ← e^{−λ τ} u_i + τ φ₁(−λ τ) β_i.
+        let mut out = vec![0.0; p];
+        for i in 0..p {
+            let u: f64 = (0..p).map(|k| v[(k, i)] * self.theta_hat[k]).sum();
+            let beta: f64 = (0..p).map(|k| v[(k, i)] * b[k]).sum();
+            let l = lam[i].max(0.0);
+            let x = -l * tau;
+            let phi1 = if x.abs() < 1e-12 { 1.0 } else { x.exp_m1() / x };
+            let u_new = x.exp() * u + tau * phi1 * beta;
+            for k in 0..p {
+                out[k] += v[(k, i)] * u_new;
+            }
+        }
+        self.theta_hat.copy_from_slice(&out);
+        Ok(())
+    }
+}
+
+fn symmetrize(p: &mut Mat<f64>) {
+    let n = p.nrows();
+    for j in 0..n {
+        for i in (j + 1)..n {
+            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+}
