@@ -12,6 +12,7 @@ pub mod estimation;
 pub mod grid;
 pub mod planning;
 pub mod process;
+pub mod report;
 pub mod scenario;
 pub mod sensing;
 pub mod sparse;

@@ -1,0 +1,38 @@
+//! Files appear whole or not at all: everything is written to a temporary name in the
+//! destination folder and renamed into place once complete.
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Write `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_name(path);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Run `render` on a temporary path next to `path` (same extension, so format
+/// detection by extension still works), then rename it into place.
+pub fn render_atomic<E: std::fmt::Display>(path: &Path, render: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), String> {
+    let tmp = temp_name(path);
+    match render(&tmp) {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display())),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(format!("{}: {e}", path.display()))
+        }
+    }
+}
+
+fn temp_name(path: &Path) -> PathBuf {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
+    let ext = path.extension().and_then(|s| s.to_str()).map(|e| format!(".{e}")).unwrap_or_default();
+    path.with_file_name(format!(".{stem}.partial-{}{ext}", std::process::id()))
+}

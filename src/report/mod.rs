@@ -1,0 +1,5 @@
+//! Output writers: atomic files, CSV tables and figures.
+mod atomic;
+pub mod heatmap;
+
+pub use atomic::{render_atomic, write_atomic};
