@@ -3,6 +3,8 @@
 //! independent computation (closed-form matrix exponential, quadratic formula,
 //! tridiagonal spline solve, finite differences) with a tolerance whose origin is stated.
 
+#![allow(clippy::needless_range_loop)] // per-axis index loops mirror the maths
+
 use spillsense::vehicle::*;
 
 const DT: f64 = 0.1; // s, integration step used throughout
@@ -440,6 +442,7 @@ fn cubic_at_zero(xs: [f64; 4], ys: [f64; 4]) -> (f64, f64, f64) {
 }
 
 /// Check that `s` is C² at `tau` from both sides, using samples only.
+#[allow(clippy::needless_range_loop)]
 fn assert_c2_at<R: Reference + ?Sized>(s: &R, tau: f64, delta: f64, label: &str) {
     for k in 0..2 {
         let side = |sgn: f64| {

@@ -16,6 +16,7 @@ use super::params::{UavParams, UavState};
 use super::reference::RefState;
 
 /// Unsaturated control force (N) of (15) for one UAV.
+#[allow(clippy::needless_range_loop)] // per-axis index mirrors the diagonal gains
 pub fn tracking_force(p: &UavParams, x: &UavState, rf: &RefState) -> [f64; 2] {
     let mut f = [0.0; 2];
     for i in 0..2 {
@@ -43,5 +44,32 @@ pub fn saturate_force(f: [f64; 2], max: Option<f64>) -> ([f64; 2], bool) {
             }
         }
         None => (f, false),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn on_the_reference_the_force_is_pure_feedforward() {
+        // q̃ = r̃ = 0 ⇒ f = M ṙ_ref + D r_ref (Table I: 30·0.5 + 1·2 = 17 N east).
+        let p = UavParams::default();
+        let rf = RefState {
+            q: [5.0, 6.0],
+            r: [2.0, -1.0],
+            r_dot: [0.5, 0.0],
+        };
+        let x = UavState { q: rf.q, r: rf.r };
+        let f = tracking_force(&p, &x, &rf);
+        assert!((f[0] - 17.0).abs() < 1e-12 && (f[1] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn saturation_keeps_direction() {
+        let (f, hit) = saturate_force([30.0, 40.0], Some(10.0));
+        assert!(hit && (f[0] - 6.0).abs() < 1e-12 && (f[1] - 8.0).abs() < 1e-12);
+        assert_eq!(saturate_force([3.0, 4.0], Some(10.0)), ([3.0, 4.0], false));
+        assert_eq!(saturate_force([3.0, 4.0], None), ([3.0, 4.0], false));
     }
 }

@@ -211,6 +211,7 @@ impl Reference for SplineReference {
 }
 
 /// Assemble and solve the `4K × 4K` system for both coordinates.
+#[allow(clippy::needless_range_loop)] // knot indices mirror the equations
 fn solve_coefficients(
     knots: &[f64],
     values: &[Option<[f64; 2]>],
@@ -300,7 +301,8 @@ fn solve_coefficients(
     // Accept only a finite solution with a small residual relative to the data.
     let res = &a * &x - &rhs;
     let scale = 1.0 + rhs.norm_max() + x.norm_max();
-    if !x.norm_max().is_finite() || !(res.norm_max() <= 1e-9 * scale) {
+    let small_residual = res.norm_max() <= 1e-9 * scale; // false for NaN too
+    if !x.norm_max().is_finite() || !small_residual {
         return Err(VehicleError::SingularSpline { size: n });
     }
     Ok((0..k_seg)
@@ -314,4 +316,40 @@ fn solve_coefficients(
             seg
         })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eval_at_knots_and_outside() {
+        let w = [
+            Waypoint {
+                t: 1.0,
+                q: [0.0, 0.0],
+            },
+            Waypoint {
+                t: 2.0,
+                q: [1.0, 2.0],
+            },
+            Waypoint {
+                t: 4.0,
+                q: [3.0, 2.0],
+            },
+        ];
+        let s = SplineReference::new(&w, SplineStart::Natural).unwrap();
+        for wp in &w {
+            let e = s.eval(wp.t);
+            assert!((e.q[0] - wp.q[0]).abs() < 1e-12 && (e.q[1] - wp.q[1]).abs() < 1e-12);
+        }
+        assert_eq!(s.eval(f64::NAN), s.eval(1.0));
+        assert_eq!(s.eval(0.0), s.eval(1.0));
+        assert_eq!(s.eval(4.0).r_dot, [0.0, 0.0]);
+        // Two waypoints, natural ends: a straight line at constant speed.
+        let l = SplineReference::new(&w[..2], SplineStart::Natural).unwrap();
+        let e = l.eval(1.5);
+        assert!((e.q[0] - 0.5).abs() < 1e-12 && (e.r[1] - 2.0).abs() < 1e-12);
+        assert!(e.r_dot[0].abs() < 1e-12);
+    }
 }
