@@ -40,6 +40,9 @@ pub enum VehicleError {
         /// Description of the value, e.g. `waypoint 3 position`.
         what: String,
     },
+    /// The eigenvalue solver did not converge.
+    #[error("eigenvalues of A1 did not converge: {0}")]
+    Eigen(String),
     /// The spline's linear system could not be solved to a finite solution.
     #[error("spline system is singular or ill-conditioned (size {size})")]
     SingularSpline {

@@ -128,10 +128,9 @@ pub fn v1(p: &UavParams, chi: &[f64; 4]) -> f64 {
 
 /// Eigenvalues of `A₁` (s⁻¹), computed with faer.
 pub fn a1_eigenvalues(p: &UavParams) -> Result<Vec<c64>, VehicleError> {
-    a1(p).eigenvalues().map_err(|e| VehicleError::InvalidParam {
-        field: "gains".into(),
-        reason: format!("eigenvalues of A1 failed: {e:?}"),
-    })
+    a1(p)
+        .eigenvalues()
+        .map_err(|e| VehicleError::Eigen(format!("{e:?}")))
 }
 
 /// Slowest decay rate: `max Re λ(A₁)` (s⁻¹, negative when the loop is stable).
