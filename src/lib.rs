@@ -7,6 +7,7 @@
 //! - [`costmap`]: the cost `U_kmn` (35)–(41);
 //! - [`planning`]: the receding-horizon MILP (42);
 //! - [`vehicle`]: UAV dynamics (11)–(12) and the tracking controller (15).
+pub mod app;
 pub mod costmap;
 pub mod estimation;
 pub mod grid;

@@ -20,7 +20,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 /// Run `render` on a temporary path next to `path` (same extension, so format
 /// detection by extension still works), then rename it into place.
-pub fn render_atomic<E: std::fmt::Display>(path: &Path, render: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), String> {
+pub fn render_atomic<E: std::fmt::Display>(
+    path: &Path,
+    render: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), String> {
     let tmp = temp_name(path);
     match render(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display())),
@@ -33,6 +36,10 @@ pub fn render_atomic<E: std::fmt::Display>(path: &Path, render: impl FnOnce(&Pat
 
 fn temp_name(path: &Path) -> PathBuf {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
-    let ext = path.extension().and_then(|s| s.to_str()).map(|e| format!(".{e}")).unwrap_or_default();
+    let ext = path
+        .extension()
+        .and_then(|s| s.to_str())
+        .map(|e| format!(".{e}"))
+        .unwrap_or_default();
     path.with_file_name(format!(".{stem}.partial-{}{ext}", std::process::id()))
 }

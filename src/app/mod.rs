@@ -1,0 +1,31 @@
+//! The commands behind the binary, as library functions that return data and write
+//! files; the binary only parses arguments and prints.
+mod error;
+mod simulate;
+
+pub use error::AppError;
+pub use simulate::{simulate, SimulateReport};
+
+use std::path::Path;
+
+/// Create the output folder (and parents), with an error that names it.
+pub(crate) fn ensure_dir(dir: &Path) -> Result<(), AppError> {
+    std::fs::create_dir_all(dir).map_err(|source| AppError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+pub(crate) fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix:>12} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(what.to_string());
+    pb
+}
