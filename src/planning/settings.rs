@@ -1,0 +1,130 @@
+//! Planner settings: backend, solver budget and the constraint switches of
+//! `PAPER-SCENARIO.md` §9, each with the spec's default.
+use serde::{Deserialize, Serialize};
+
+use crate::costmap::Area;
+
+/// Which algorithm solves (42).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    /// HiGHS branch and cut through `good_lp` (crate feature `highs`, on by default).
+    /// Without the feature a request for it is answered by microlp, and the outcome
+    /// records the backend that actually ran.
+    Highs,
+    /// microlp, the pure-Rust MILP solver in `good_lp` (always compiled).
+    Microlp,
+    /// The exact dynamic programme over the time-expanded grid ([`super::ExactPlanner`]);
+    /// practical for one or two UAVs, refuses joint state spaces above its limit.
+    Exact,
+}
+
+/// Settings of the trajectory planner (42).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSettings {
+    /// Solver for (42). Default: HiGHS.
+    pub backend: Backend,
+    /// Wall-clock budget of one MILP solve in seconds. Default 2 s: the planner runs
+    /// every `D_t = 5 s` (§8), and the paper-size problem (2 UAVs, 9×9, `N_H = 8`)
+    /// solves to optimality with HiGHS in well under that.
+    pub time_limit_s: f64,
+    /// Relative MIP gap at which the MILP solver may stop and call the incumbent
+    /// optimal. Default `1e-6`: on the `[0, 1]`-normalised map the objective is at most
+    /// `N·N_H`, so the incumbent is within `1e-6·J` of the optimum, far below the cost
+    /// differences that matter. (HiGHS also stops at its absolute gap, `1e-6` by default.)
+    pub mip_rel_gap: f64,
+    /// May a UAV hold its area for a step (L∞ move 0)? Default: no (§9). Note that with
+    /// anti-winding threshold 2 holding can never be feasible (`k+2` would be within one
+    /// area of `k`), so hovering only takes effect with `anti_winding` 1 or off.
+    pub hover: bool,
+    /// Anti-winding threshold `d`: the area at step `k+2` is at least `d` areas (L∞)
+    /// from the area at step `k`, also across replans. Default `Some(2)`; `None` or
+    /// `Some(0)` disables it. At most 2, the farthest two unit moves reach.
+    pub anti_winding: Option<usize>,
+    /// Our addition to §9, needed for its "anti-winding also holds across replans": the
+    /// last planned pair `(a_{N_H−1}, a_{N_H})` must admit a legal next move (a free
+    /// neighbour at least `anti_winding` from `a_{N_H−1}`). Without it a plan may end by
+    /// flying straight at the grid edge or into a corner, and the next replan is then
+    /// infeasible. Default: on. (It does not guarantee joint feasibility of the next
+    /// replan for several UAVs.)
+    pub terminal_continuation: bool,
+    /// Collision avoidance: two UAVs are at least this many areas apart (L∞) at every
+    /// planned step. Default 2 (never the same or adjacent areas); 0 disables it.
+    pub separation: usize,
+    /// Areas no UAV may enter at any planned step (1-based `(m, n)`).
+    pub no_fly: Vec<Area>,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            backend: Backend::Highs,
+            time_limit_s: 2.0,
+            mip_rel_gap: 1e-6,
+            hover: false,
+            anti_winding: Some(2),
+            terminal_continuation: true,
+            separation: 2,
+            no_fly: Vec::new(),
+        }
+    }
+}
+
+/// A settings field with a value outside its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("planner settings: `{field}` {reason}")]
+pub struct SettingsError {
+    /// Key path of the offending field, e.g. `mip_rel_gap` or `no_fly[2]`.
+    pub field: String,
+    pub reason: String,
+}
+
+impl PlannerSettings {
+    /// Check every field; the error names the key path of the first wrong one.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let err = |field: &str, reason: String| {
+            Err(SettingsError {
+                field: field.into(),
+                reason,
+            })
+        };
+        if !(self.time_limit_s.is_finite() && self.time_limit_s > 0.0) {
+            return err(
+                "time_limit_s",
+                format!(
+                    "= {} must be a positive number of seconds",
+                    self.time_limit_s
+                ),
+            );
+        }
+        if !(self.mip_rel_gap.is_finite() && (0.0..1.0).contains(&self.mip_rel_gap)) {
+            return err(
+                "mip_rel_gap",
+                format!("= {} must lie in [0, 1)", self.mip_rel_gap),
+            );
+        }
+        if let Some(d) = self.anti_winding {
+            if d > 2 {
+                return err(
+                    "anti_winding",
+                    format!("= {d} exceeds 2, the largest L∞ distance two unit moves can cover"),
+                );
+            }
+        }
+        for (j, &(m, n)) in self.no_fly.iter().enumerate() {
+            if m == 0 || n == 0 {
+                return err(
+                    &format!("no_fly[{j}]"),
+                    format!("= ({m}, {n}) is not a 1-based area index"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The anti-winding threshold in force, `None` when disabled.
+    pub(crate) fn winding(&self) -> Option<usize> {
+        self.anti_winding.filter(|&d| d > 0)
+    }
+}
