@@ -9,11 +9,11 @@ use spillsense::planning::{
     PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings, RecedingPlanner, Violation,
 };
 
-/// Objective tolerance on the `[0, 1]`-normalised map. The MILP stops at relative
-/// gap 1e-6 (HiGHS also at absolute gap 1e-6), and `J ≤ N·N_H ≤ 15` here, so a
-/// MILP optimum may exceed the true one by at most `1e-6·max(1, J)`; add round-off.
+/// Objective tolerance on the `[0, 1]`-normalised map: the MILP stops at relative gap
+/// `1e-6` (absolute gap 0), and HiGHS's dual feasibility tolerance (`1e-7`) hides cost
+/// differences below that per term, at most `N·N_H ≤ 15` terms here: `2e-6·max(1, J)`.
 fn tol(j: f64) -> f64 {
-    1e-6 * j.abs().max(1.0) + 1e-9
+    2e-6 * j.abs().max(1.0)
 }
 
 fn random_map(rng: &mut ChaCha8Rng, steps: usize, nx: usize, ny: usize) -> CostMap {
@@ -637,13 +637,26 @@ fn cli_function_writes_plans_as_json() {
 }
 
 /// The paper's size (2 UAVs, 9×9, N_H = 8, starts (1,1) and (2,2)). Run with
-/// `cargo test --release --test planning -- --ignored --nocapture paper_size`.
+/// `cargo test --test planning -- --ignored --nocapture paper_size` (test profile,
+/// opt-level 2).
 #[test]
 #[ignore]
 fn paper_size_timings() {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
-    for round in 0..3 {
-        let req = PlanRequest::new(random_map(&mut rng, 8, 9, 9), vec![(1, 1), (2, 2)]);
+    for round in 0..4 {
+        // Rounds 0, 1: U uniform on [0, 1]; rounds 2, 3: log-uniform over 9 decades.
+        let mut map = random_map(&mut rng, 8, 9, 9);
+        if round < 2 {
+            let v: Vec<f64> = map
+                .values()
+                .iter()
+                .map(|u| (u.log10() + 3.0) / 9.0)
+                .collect();
+            for (j, u) in v.into_iter().enumerate() {
+                map.set(j / 81 + 1, j % 9 + 1, (j / 9) % 9 + 1, u);
+            }
+        }
+        let req = PlanRequest::new(map, vec![(1, 1), (2, 2)]);
         let mut js = Vec::new();
         for backend in [Backend::Highs, Backend::Microlp, Backend::Exact] {
             let settings = PlannerSettings {

@@ -141,3 +141,31 @@ pub fn plan_cost(cost: &CostMap, plans: &[Vec<Area>]) -> f64 {
         .map(|(j, &(m, n))| cost.get(j + 1, m, n))
         .sum()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moves_respect_grid_no_fly_and_hover() {
+        let s = PlannerSettings {
+            no_fly: vec![(2, 1)],
+            ..PlannerSettings::default()
+        };
+        let g = Grid::new(3, 3, &s);
+        let m: Vec<Area> = g.moves((1, 1)).collect();
+        assert_eq!(m, vec![(1, 2), (2, 2)]);
+        let h = Grid::new(3, 3, &PlannerSettings { hover: true, ..s });
+        assert!(h.moves((1, 1)).any(|a| a == (1, 1)));
+        assert_eq!(linf((1, 1), (3, 2)), 2);
+    }
+
+    #[test]
+    fn corner_entered_straight_is_a_dead_end() {
+        let g = Grid::new(4, 4, &PlannerSettings::default());
+        assert!(!has_continuation(&g, Some((2, 2)), (1, 1), Some(2)));
+        assert!(has_continuation(&g, Some((2, 2)), (1, 1), None));
+        // The layers of a UAV leaving the corner after coming from (2, 2) are empty.
+        assert!(layers(&g, (1, 1), Some((2, 2)), 2, Some(2))[0].is_empty());
+    }
+}

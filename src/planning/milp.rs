@@ -343,13 +343,22 @@ fn solve_highs(model: Model, settings: &PlannerSettings, warm: Option<Vec<f64>>)
         Ok(m) => m,
         Err(e) => return failed(format!("HiGHS: {e}")),
     };
-    for (key, value) in [
+    // mip_abs_gap = 0: on the normalised map J can be ~1e-5, where HiGHS's default
+    // absolute gap (1e-6) accepts visibly suboptimal plans.
+    let options = [
         ("time_limit", settings.time_limit_s),
         ("mip_rel_gap", settings.mip_rel_gap),
-    ] {
+        ("mip_abs_gap", 0.0),
+    ];
+    for (key, value) in options {
         if model.try_set_option(key, value).is_err() {
             return failed(format!("HiGHS rejected option {key} = {value}"));
         }
+    }
+    // HiGHS's MIP presolve spends 5–9 s on the paper-size model (2 UAVs, 9×9, N_H = 8)
+    // for a root LP that then takes 0.1 s; without it the whole solve takes 0.1–0.3 s.
+    if !settings.highs_presolve && model.try_set_option("presolve", "off").is_err() {
+        return failed("HiGHS rejected option presolve = off".into());
     }
     if let Some(w) = warm {
         // A rejected start only costs the warm start.

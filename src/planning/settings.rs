@@ -32,8 +32,11 @@ pub struct PlannerSettings {
     /// Relative MIP gap at which the MILP solver may stop and call the incumbent
     /// optimal. Default `1e-6`: on the `[0, 1]`-normalised map the objective is at most
     /// `N·N_H`, so the incumbent is within `1e-6·J` of the optimum, far below the cost
-    /// differences that matter. (HiGHS also stops at its absolute gap, `1e-6` by default.)
+    /// differences that matter. (The HiGHS absolute gap is set to 0.)
     pub mip_rel_gap: f64,
+    /// Run HiGHS's presolve. Default off: on the paper-size model it takes 5–9 s and
+    /// the solve without it 0.1–0.3 s (measured on 2 shared cores).
+    pub highs_presolve: bool,
     /// May a UAV hold its area for a step (L∞ move 0)? Default: no (§9). Note that with
     /// anti-winding threshold 2 holding can never be feasible (`k+2` would be within one
     /// area of `k`), so hovering only takes effect with `anti_winding` 1 or off.
@@ -62,6 +65,7 @@ impl Default for PlannerSettings {
             backend: Backend::Highs,
             time_limit_s: 2.0,
             mip_rel_gap: 1e-6,
+            highs_presolve: false,
             hover: false,
             anti_winding: Some(2),
             terminal_continuation: true,
