@@ -16,5 +16,6 @@ pub mod process;
 pub mod report;
 pub mod scenario;
 pub mod sensing;
+pub mod simulation;
 pub mod sparse;
 pub mod vehicle;

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use spillsense::app;
-use spillsense::scenario::Scenario;
+use spillsense::scenario::{Scenario, StrategyKind};
 
 #[derive(Parser)]
 #[command(
@@ -30,6 +30,39 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run every strategy the scenario lists (or those given) and write the paper's
+    /// comparison: time series, summary.json and Figs 2-6.
+    Compare {
+        scenario: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Strategies to run (default: the scenario's `strategies.run`).
+        #[arg(long, value_delimiter = ',')]
+        strategies: Vec<String>,
+    },
+    /// Run one strategy, same output layout as `compare`.
+    Run {
+        scenario: PathBuf,
+        /// adaptive | static | circular | lawnmower | random_cost
+        #[arg(long)]
+        strategy: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn kinds(names: &[String], s: &Scenario) -> Result<Vec<StrategyKind>, app::AppError> {
+    if names.is_empty() {
+        return Ok(s.strategies.run.clone());
+    }
+    names
+        .iter()
+        .map(|n| {
+            StrategyKind::parse(n).ok_or_else(|| {
+                app::AppError::Invalid(format!("unknown strategy `{n}`: expected adaptive, static, circular, lawnmower or random_cost"))
+            })
+        })
+        .collect()
 }
 
 fn run(cli: Cli) -> Result<(), app::AppError> {
@@ -44,6 +77,33 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             for f in &r.files {
                 println!("  wrote {}", f.display());
             }
+        }
+        Command::Compare {
+            scenario,
+            out,
+            strategies,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let k = kinds(&strategies, &s)?;
+            let t = std::time::Instant::now();
+            let runs = app::compare(&s, &out, &k, !cli.quiet)?;
+            print!("{}", app::summary_table(&runs));
+            println!(
+                "wall time {:.1} s; outputs in {}",
+                t.elapsed().as_secs_f64(),
+                out.display()
+            );
+        }
+        Command::Run {
+            scenario,
+            strategy,
+            out,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let k = kinds(&[strategy], &s)?;
+            let runs = app::compare(&s, &out, &k, !cli.quiet)?;
+            print!("{}", app::summary_table(&runs));
+            println!("outputs in {}", out.display());
         }
     }
     Ok(())

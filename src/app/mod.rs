@@ -1,8 +1,14 @@
 //! The commands behind the binary, as library functions that return data and write
 //! files; the binary only parses arguments and prints.
+mod collect;
+mod compare;
 mod error;
 mod simulate;
 
+pub use collect::Collector;
+pub use compare::{
+    build_strategy, compare, run_one, summary_table, write_outputs, StrategyRun, SummaryDoc, FRAME,
+};
 pub use error::AppError;
 pub use simulate::{simulate, SimulateReport};
 
@@ -28,4 +34,13 @@ pub(crate) fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     );
     pb.set_prefix(what.to_string());
     pb
+}
+
+/// The cost source of the adaptive strategy: the Gramian measure the scenario chooses.
+pub(crate) fn gramian_cost_source(
+    _s: &crate::scenario::Scenario,
+) -> Result<Box<dyn crate::simulation::strategies::CostSource>, AppError> {
+    Err(AppError::Invalid(
+        "the Gramian cost map is not wired in yet".into(),
+    ))
 }

@@ -1,5 +1,6 @@
 //! Output writers: atomic files, CSV tables and figures.
 mod atomic;
 pub mod heatmap;
+pub mod lines;
 
 pub use atomic::{render_atomic, write_atomic};

@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::costmap::CostMapSettings;
 use crate::estimation::ObserverSettings;
+use crate::planning::PlannerSettings;
 use crate::process::{Boundary, SourceScaling};
 use crate::sensing::SensorModel;
+use crate::vehicle::UavParams;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -25,6 +27,16 @@ pub struct Scenario {
     pub observer: ObserverSettings,
     #[serde(default)]
     pub costmap: CostMapSettings,
+    #[serde(default)]
+    pub planner: PlannerSettings,
+    /// Model and controller parameters shared by all UAVs (Table I); a UAV may
+    /// override them with its own `params`.
+    #[serde(default)]
+    pub vehicle: UavParams,
+    /// The UAVs and their initial states (Table I).
+    pub uavs: Vec<UavSpec>,
+    #[serde(default)]
+    pub strategies: StrategiesSpec,
     /// Folder of the scenario file; relative paths inside it are resolved against this.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -129,5 +141,175 @@ impl Default for SensingSpec {
             dropout: 0.0,
             seed: 1,
         }
+    }
+}
+
+/// One UAV: initial position and velocity (Table I), optional own parameters.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UavSpec {
+    /// `q_i(0)` in m.
+    pub q0: [f64; 2],
+    /// `r_i(0)` in m s⁻¹.
+    #[serde(default)]
+    pub r0: [f64; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<UavParams>,
+}
+
+/// The sampling strategies a `compare` runs, and the baselines' parameters (§10).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StrategiesSpec {
+    pub run: Vec<StrategyKind>,
+    /// Interval of the rows of `timeseries.csv`, s.
+    pub record_dt: f64,
+    #[serde(rename = "static")]
+    pub fixed: StaticSpec,
+    pub circular: CircularSpec,
+    pub lawnmower: LawnmowerSpec,
+    pub random_cost: RandomCostSpec,
+}
+
+impl Default for StrategiesSpec {
+    fn default() -> Self {
+        Self {
+            run: vec![
+                StrategyKind::Adaptive,
+                StrategyKind::Static,
+                StrategyKind::Circular,
+                StrategyKind::Lawnmower,
+                StrategyKind::RandomCost,
+            ],
+            record_dt: 1.0,
+            fixed: StaticSpec::default(),
+            circular: CircularSpec::default(),
+            lawnmower: LawnmowerSpec::default(),
+            random_cost: RandomCostSpec::default(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StrategyKind {
+    /// Cost map + MILP, the paper's method.
+    Adaptive,
+    /// Fixed sensors, no dynamics.
+    Static,
+    /// Circles tracked by the controller.
+    Circular,
+    /// A boustrophedon sweep tracked by the controller.
+    Lawnmower,
+    /// The adaptive planner fed uniformly random costs (the control of §11).
+    RandomCost,
+}
+
+impl StrategyKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            StrategyKind::Adaptive => "adaptive",
+            StrategyKind::Static => "static",
+            StrategyKind::Circular => "circular",
+            StrategyKind::Lawnmower => "lawnmower",
+            StrategyKind::RandomCost => "random_cost",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        [
+            Self::Adaptive,
+            Self::Static,
+            Self::Circular,
+            Self::Lawnmower,
+            Self::RandomCost,
+        ]
+        .into_iter()
+        .find(|k| k.name() == s)
+    }
+}
+
+/// §10: two sensors fixed at (150, 300) and (450, 300) m.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StaticSpec {
+    pub positions: Vec<[f64; 2]>,
+}
+
+impl Default for StaticSpec {
+    fn default() -> Self {
+        Self {
+            positions: vec![[150.0, 300.0], [450.0, 300.0]],
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Turn {
+    CounterClockwise,
+    Clockwise,
+}
+
+/// §10: circles of radius 50 m, period 100 s, counter-clockwise, phase 0 (due east of
+/// the centre) at t = 0, one per UAV.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CircularSpec {
+    pub centres: Vec<[f64; 2]>,
+    /// m.
+    pub radius: f64,
+    /// s.
+    pub period: f64,
+    pub direction: Turn,
+    /// rad, 0 = due east of the centre at t = 0.
+    pub phase: f64,
+}
+
+impl Default for CircularSpec {
+    fn default() -> Self {
+        Self {
+            centres: vec![[150.0, 300.0], [450.0, 300.0]],
+            radius: 50.0,
+            period: 100.0,
+            direction: Turn::CounterClockwise,
+            phase: 0.0,
+        }
+    }
+}
+
+/// A sweep in east–west lanes, the domain split into one band per UAV.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LawnmowerSpec {
+    /// Distance between lanes, m.
+    pub lane_spacing: f64,
+    /// Ground speed along the sweep, m s⁻¹ (10 m/s ≈ one 50 m area per D_t = 5 s, as
+    /// the adaptive planner moves).
+    pub speed: f64,
+    /// Distance of the outer lanes from the domain edge, m.
+    pub margin: f64,
+}
+
+impl Default for LawnmowerSpec {
+    fn default() -> Self {
+        Self {
+            lane_spacing: 100.0,
+            speed: 10.0,
+            margin: 50.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomCostSpec {
+    /// Seed of the uniformly random cost maps.
+    pub seed: u64,
+}
+
+impl Default for RandomCostSpec {
+    fn default() -> Self {
+        Self { seed: 7 }
     }
 }

@@ -1,0 +1,313 @@
+//! `spillsense run` and `spillsense compare`: closed-loop runs of one or all of the
+//! scenario's strategies, with the paper's figures (Figs 2–6) and `summary.json`.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::collect::Collector;
+use super::simulate::fmt_time;
+use super::{ensure_dir, AppError};
+use crate::report::heatmap::{self, HeatMap, Overlay};
+use crate::report::lines::{self, LineChart, Panel, Series, PALETTE};
+use crate::report::write_atomic;
+use crate::scenario::{Scenario, StrategyKind};
+use crate::simulation::strategies::{Adaptive, Circular, Lawnmower, RandomCost, StaticSensors};
+use crate::simulation::{run, Observe, ProgressObserver, RunOptions, RunSummary, Strategy};
+
+/// One strategy's run: its summary and what was collected.
+pub struct StrategyRun {
+    pub name: String,
+    pub summary: RunSummary,
+    pub collected: Collector,
+}
+
+/// The strategy object of a kind.
+pub fn build_strategy(
+    s: &Scenario,
+    kind: StrategyKind,
+    seed_offset: u64,
+) -> Result<Box<dyn Strategy>, AppError> {
+    let grid = s.grid();
+    let areas = s.costmap.areas(&grid);
+    let st = &s.strategies;
+    Ok(match kind {
+        StrategyKind::Static => Box::new(StaticSensors {
+            positions: st.fixed.positions.clone(),
+        }),
+        StrategyKind::Circular => Box::new(Circular {
+            spec: st.circular.clone(),
+        }),
+        StrategyKind::Lawnmower => Box::new(Lawnmower {
+            spec: st.lawnmower.clone(),
+            grid,
+            t_end: s.process.t_end,
+        }),
+        StrategyKind::RandomCost => Box::new(
+            Adaptive::new(
+                "random_cost",
+                Box::new(RandomCost::new(
+                    st.random_cost.seed.wrapping_add(seed_offset),
+                    areas,
+                )),
+                &s.planner,
+                &s.costmap,
+                grid,
+            )
+            .map_err(|e| AppError::Invalid(e.to_string()))?,
+        ),
+        StrategyKind::Adaptive => Box::new(
+            Adaptive::new(
+                "adaptive",
+                super::gramian_cost_source(s)?,
+                &s.planner,
+                &s.costmap,
+                grid,
+            )
+            .map_err(|e| AppError::Invalid(e.to_string()))?,
+        ),
+    })
+}
+
+/// Run one strategy, collecting its outputs.
+pub fn run_one(
+    s: &Scenario,
+    kind: StrategyKind,
+    opts: &RunOptions,
+    bar: Option<indicatif::ProgressBar>,
+) -> Result<StrategyRun, AppError> {
+    let mut strategy = build_strategy(s, kind, opts.seed_offset)?;
+    let mut col = Collector::default();
+    let summary = match bar {
+        Some(bar) => {
+            let mut prog = ProgressObserver { bar: bar.clone() };
+            let mut obs: [&mut dyn Observe; 2] = [&mut col, &mut prog];
+            let r = run(s, strategy.as_mut(), opts, &mut obs);
+            bar.finish_and_clear();
+            r
+        }
+        None => {
+            let mut obs: [&mut dyn Observe; 1] = [&mut col];
+            run(s, strategy.as_mut(), opts, &mut obs)
+        }
+    }
+    .map_err(|e| AppError::Invalid(e.to_string()))?;
+    Ok(StrategyRun {
+        name: kind.name().to_string(),
+        summary,
+        collected: col,
+    })
+}
+
+/// The document `summary.json`.
+#[derive(Serialize)]
+pub struct SummaryDoc<'a> {
+    pub scenario: &'a str,
+    /// Frame of every position in the outputs.
+    pub frame: &'a str,
+    pub strategies: BTreeMap<String, &'a RunSummary>,
+    /// The full resolved scenario, so the run can be reproduced from this file.
+    pub scenario_toml: String,
+}
+
+pub const FRAME: &str =
+    "local metres: x east, y north, origin at the south-west corner of the domain";
+
+/// Run `kinds` (in parallel) and write everything under `out`.
+pub fn compare(
+    s: &Scenario,
+    out: &Path,
+    kinds: &[StrategyKind],
+    show_progress: bool,
+) -> Result<Vec<StrategyRun>, AppError> {
+    ensure_dir(out)?;
+    let mp = indicatif::MultiProgress::new();
+    if !show_progress {
+        mp.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let bars: Vec<_> = kinds
+        .iter()
+        .map(|k| {
+            let b = mp.add(super::progress_bar(
+                s.process.t_end.max(0.0) as u64,
+                k.name(),
+            ));
+            b
+        })
+        .collect();
+    let runs: Vec<Result<StrategyRun, AppError>> = kinds
+        .par_iter()
+        .zip(bars.into_par_iter())
+        .map(|(k, b)| run_one(s, *k, &RunOptions::default(), Some(b)))
+        .collect();
+    let runs: Vec<StrategyRun> = runs.into_iter().collect::<Result<_, _>>()?;
+    write_outputs(s, out, &runs)?;
+    Ok(runs)
+}
+
+/// Write per-strategy time series, snapshots, the figures and `summary.json`.
+pub fn write_outputs(
+    s: &Scenario,
+    out: &Path,
+    runs: &[StrategyRun],
+) -> Result<Vec<PathBuf>, AppError> {
+    let mut files = Vec::new();
+    let toml = s.to_toml();
+    let tp = out.join("scenario.toml");
+    write_atomic(&tp, toml.as_bytes()).map_err(AppError::io(&tp))?;
+    files.push(tp);
+    for r in runs {
+        let dir = out.join(&r.name);
+        ensure_dir(&dir)?;
+        for (name, text) in [
+            ("timeseries.csv", &r.collected.csv),
+            ("plans.csv", &r.collected.plan_log),
+        ] {
+            let p = dir.join(name);
+            write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
+            files.push(p);
+        }
+        // Figs 4–6: |χ₃| with the sensor paths.
+        for (fig, snap) in r.collected.snapshots.iter().enumerate() {
+            for ext in ["png", "svg"] {
+                let overlays = snap
+                    .paths
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| Overlay {
+                        label: format!("UAV {}", i + 1),
+                        points: p,
+                        color: if i % 2 == 0 {
+                            plotters::style::RGBColor(0, 0, 0)
+                        } else {
+                            plotters::style::RGBColor(255, 255, 255)
+                        },
+                        mark_end: true,
+                    })
+                    .collect();
+                let p = dir.join(format!("fig{}_chi3_t{}.{ext}", fig + 4, fmt_time(snap.t)));
+                heatmap::render(
+                    &HeatMap {
+                        title: format!("{}: |χ₃(t)| at t = {} s", r.name, fmt_time(snap.t)),
+                        grid: s.grid(),
+                        values: &snap.chi3_abs,
+                        range: None,
+                        unit: "|χ₃|".into(),
+                        overlays,
+                    },
+                    &p,
+                )
+                .map_err(AppError::Output)?;
+                files.push(p);
+            }
+        }
+    }
+    // Fig. 2: parameter errors θ_i − θ̂_i; Fig. 3: ‖χ₃‖ and ‖c − ĉ‖.
+    let n_theta = s.sources.len();
+    let fig2 = LineChart {
+        title: format!("{}: parameter identification errors (Fig. 2)", s.name),
+        x_label: "t (s)".into(),
+        panels: (0..n_theta)
+            .map(|i| Panel {
+                y_label: format!("θ{} − θ̂{} (g/s)", i + 1, i + 1),
+                log_y: false,
+                series: runs
+                    .iter()
+                    .enumerate()
+                    .map(|(j, r)| Series {
+                        label: r.name.clone(),
+                        points: &r.collected.theta_err[i],
+                        color: PALETTE[j % PALETTE.len()],
+                    })
+                    .collect(),
+            })
+            .collect(),
+    };
+    let fig3 = LineChart {
+        title: format!("{}: state estimation errors (Fig. 3)", s.name),
+        x_label: "t (s)".into(),
+        panels: vec![
+            Panel {
+                y_label: "‖χ₃‖₂".into(),
+                log_y: true,
+                series: runs
+                    .iter()
+                    .enumerate()
+                    .map(|(j, r)| Series {
+                        label: r.name.clone(),
+                        points: &r.collected.chi3,
+                        color: PALETTE[j % PALETTE.len()],
+                    })
+                    .collect(),
+            },
+            Panel {
+                y_label: "‖c − ĉ‖₂".into(),
+                log_y: true,
+                series: runs
+                    .iter()
+                    .enumerate()
+                    .map(|(j, r)| Series {
+                        label: r.name.clone(),
+                        points: &r.collected.c_err,
+                        color: PALETTE[j % PALETTE.len()],
+                    })
+                    .collect(),
+            },
+        ],
+    };
+    for ext in ["png", "svg"] {
+        for (name, chart) in [
+            ("fig2_parameter_errors", &fig2),
+            ("fig3_state_errors", &fig3),
+        ] {
+            let p = out.join(format!("{name}.{ext}"));
+            lines::render(chart, &p).map_err(AppError::Output)?;
+            files.push(p);
+        }
+    }
+    let doc = SummaryDoc {
+        scenario: &s.name,
+        frame: FRAME,
+        strategies: runs.iter().map(|r| (r.name.clone(), &r.summary)).collect(),
+        scenario_toml: toml,
+    };
+    let p = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| AppError::Output(e.to_string()))?;
+    write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
+    files.push(p);
+    Ok(files)
+}
+
+/// The summary as a fixed-width table.
+pub fn summary_table(runs: &[StrategyRun]) -> String {
+    let mut t = format!(
+        "{:<12} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11} {:>11} {:>8}\n",
+        "strategy",
+        "∫|θ−θ̂|dt",
+        "∫‖c−ĉ‖dt",
+        "∫‖χ₃‖dt",
+        "|θ−θ̂|@100",
+        "|θ−θ̂|@300",
+        "‖c−ĉ‖@100",
+        "‖c−ĉ‖@300",
+        "wall s"
+    );
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
+    for r in runs {
+        let s = &r.summary;
+        t.push_str(&format!(
+            "{:<12} {:>12.4e} {:>12.4e} {:>12.4e} {:>11} {:>11} {:>11} {:>11} {:>8.2}\n",
+            r.name,
+            s.theta_error_integral,
+            s.concentration_error_integral,
+            s.chi3_error_integral,
+            f(s.theta_error_t100),
+            f(s.theta_error_t300),
+            f(s.concentration_error_t100),
+            f(s.concentration_error_t300),
+            s.wall_seconds
+        ));
+    }
+    t
+}

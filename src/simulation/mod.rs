@@ -1,0 +1,12 @@
+//! The closed-loop mission simulation: strategy, UAVs, measurements, observer and
+//! planner on one timeline.
+mod closed_loop;
+mod observe;
+mod record;
+pub mod strategies;
+mod strategy;
+
+pub use closed_loop::{run, RunOptions, SimulationError};
+pub use observe::{Observe, ProgressObserver};
+pub use record::{RunInfo, RunSummary, Snapshot, StepRecord};
+pub use strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};

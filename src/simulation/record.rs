@@ -1,0 +1,73 @@
+//! What a closed-loop run reports: a record per `record_dt`, snapshots, the summary.
+use serde::Serialize;
+
+use crate::planning::PlanStatus;
+
+/// Static facts of a run, given to observers first.
+#[derive(Clone, Debug)]
+pub struct RunInfo {
+    pub strategy: String,
+    pub n_uavs: usize,
+    pub n_theta: usize,
+    pub t_end: f64,
+    /// The resolved scenario as TOML.
+    pub scenario_toml: String,
+}
+
+/// One row of the time series.
+#[derive(Clone, Debug)]
+pub struct StepRecord<'a> {
+    pub t: f64,
+    pub theta: &'a [f64],
+    pub theta_hat: &'a [f64],
+    /// `‖θ − θ̂‖₂`.
+    pub theta_error: f64,
+    /// `‖c − ĉ‖₂`.
+    pub concentration_error: f64,
+    /// `‖χ₃‖₂ = ‖z − ẑ‖₂`.
+    pub chi3_error: f64,
+    pub positions: &'a [[f64; 2]],
+    pub references: &'a [[f64; 2]],
+    /// Status of the latest plan (adaptive strategies).
+    pub plan_status: Option<&'a PlanStatus>,
+    /// Wall time of the latest cost map + plan, s.
+    pub plan_seconds: f64,
+    /// Whether a force limit bound or a speed limit was exceeded in the last interval.
+    pub limit_hit: bool,
+}
+
+/// `|χ₃|` over the grid at one time, with the sensor paths so far (Figs 4–6).
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub t: f64,
+    pub chi3_abs: Vec<f64>,
+    pub concentration: Vec<f64>,
+    pub estimate: Vec<f64>,
+    pub paths: Vec<Vec<[f64; 2]>>,
+}
+
+/// The integrated figures of a run (`PAPER-SCENARIO.md` §11), the schema of
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, Default)]
+pub struct RunSummary {
+    /// `∫₀^T ‖θ − θ̂‖₂ dt`, (g s⁻¹)·s.
+    pub theta_error_integral: f64,
+    /// `∫₀^T ‖c − ĉ‖₂ dt`.
+    pub concentration_error_integral: f64,
+    /// `∫₀^T ‖χ₃‖₂ dt`.
+    pub chi3_error_integral: f64,
+    pub theta_error_t100: Option<f64>,
+    pub theta_error_t300: Option<f64>,
+    pub concentration_error_t100: Option<f64>,
+    pub concentration_error_t300: Option<f64>,
+    pub wall_seconds: f64,
+    /// Number of plans by status, and the solve times.
+    pub plans: usize,
+    pub plans_optimal: usize,
+    pub plans_failed: usize,
+    pub plan_seconds_max: f64,
+    pub plan_seconds_mean: f64,
+    /// Steps at which a physical limit bound.
+    pub limit_steps: usize,
+    pub final_theta_hat: Vec<f64>,
+}

@@ -1,0 +1,6 @@
+//! Concrete strategies.
+mod adaptive;
+mod baselines;
+
+pub use adaptive::{Adaptive, CostSource, RandomCost};
+pub use baselines::{Circular, Lawnmower, StaticSensors};
