@@ -14,6 +14,20 @@ pub enum CostMapError {
     Shape(String),
     #[error("cost map I/O: {0}")]
     Io(#[from] std::io::Error),
+    /// Bad input to the cost approximator (settings, times, a non-positive-definite
+    /// `P₃`, a missing `Ψ`).
+    #[error("cost map input: {0}")]
+    Input(String),
+    /// A numerical failure of a measure, with the area and future step where it
+    /// happened.
+    #[error("cost map: numerical failure at area ({}, {}), step {step}: {what}", area.0, area.1)]
+    Numerical {
+        area: Area,
+        step: usize,
+        what: String,
+    },
+    #[error("cost map plot: {0}")]
+    Plot(String),
 }
 
 /// Dense `steps × nx × ny` array of costs.

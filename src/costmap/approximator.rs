@@ -1,0 +1,312 @@
+//! The cost approximator of Section III-E: `U_kmn` for every future planner step
+//! `k = 1..N_H` and area `(m, n)`, from the extended Gramians of [`super::gramian`]
+//! through a [`Measure`] (see [`super::measure`] for the formulas).
+//!
+//! The prior information of the well-posed measures is
+//! `Π = blkdiag(P₃⁻¹, I/σ_θ²)`, `σ_θ² = prior_theta_variance`, with the observer's `P₃`
+//! from the caller (it should be the covariance at the Gramian's reference time; the
+//! simulator passes its current `P₃`) or `P₃(0) = p3_initial · I` (Table III: 100) when
+//! none is given.
+//!
+//! **Sensitivity.** `U_kmn = −Σ_rows ‖C(Q_mn) Ψ(t + k D_t)‖²`, where `Ψ` is the
+//! observer's sensitivity (20) at `t`, propagated open loop, `Ψ̇ = A Ψ + B`, to the end
+//! of step `k` (the observer's future gain is unknown, so `−L C Ψ` is dropped). No
+//! Gramian is formed for it unless spectrum diagnostics are asked for.
+//!
+//! Areas are independent and are computed in parallel (rayon), each thread with its
+//! own workspaces, allocated once per call.
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{Mat, MatRef};
+use rayon::prelude::*;
+
+use super::extended::propagate;
+use super::gramian::{GramianWorkspace, Plan};
+use super::map::{CostMap, CostMapError};
+use super::measure::{MeasureWorkspace, Spectrum};
+use super::settings::{CostMapSettings, Measure};
+use crate::process::ProcessModel;
+use crate::sensing::{MeasurementMatrix, SensorModel};
+
+/// What the cost approximator needs from the rest of the loop at time `t`.
+#[derive(Clone, Copy)]
+pub struct CostMapInput<'a> {
+    pub model: &'a ProcessModel,
+    /// Sensor model of the static sensor at each area centre (§4).
+    pub sensor: SensorModel,
+    /// Now (s).
+    pub t: f64,
+    /// Past measurement matrices `(τ, C(q(τ)))` as the observer used them; those in
+    /// `[t₀, t]` enter the past Gramian. Any order.
+    pub samples: &'a [(f64, MeasurementMatrix)],
+    /// The observer's `P₃` (`n × n`, symmetric positive definite), or `None` for
+    /// `p3_initial · I`.
+    pub p3: Option<MatRef<'a, f64>>,
+    /// `P₃(0) = p3_initial · I` when `p3` is `None` (Table III: 100).
+    pub p3_initial: f64,
+    /// The observer's `Ψ(t)` (`n × N_θ`), required by [`Measure::Sensitivity`].
+    pub psi: Option<MatRef<'a, f64>>,
+    /// Compute the spectrum of every `W̃ᵏ_mn` for the diagnostics (one symmetric
+    /// eigenvalue problem per area and step; always done for `InverseSigmaMin`).
+    pub spectrum: bool,
+}
+
+impl<'a> CostMapInput<'a> {
+    /// No past samples, no observer state, default sensor, no spectrum diagnostics.
+    pub fn new(model: &'a ProcessModel, t: f64) -> Self {
+        Self {
+            model,
+            sensor: SensorModel::FourRow,
+            t,
+            samples: &[],
+            p3: None,
+            p3_initial: 100.0,
+            psi: None,
+            spectrum: false,
+        }
+    }
+}
+
+/// Whether every value of the map is finite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CostMapStatus {
+    Finite,
+    /// Some values are `±∞` (e.g. `1/σ_min` of an exactly singular `W̃`); the planner
+    /// should use [`CostMap::normalized`], which maps them to the worst cost.
+    NonFinite {
+        count: usize,
+    },
+}
+
+/// Range over the map of the spectrum of `W̃ᵏ_mn`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpectrumRange {
+    /// `N = n + N_θ`.
+    pub dim: usize,
+    /// Smallest and largest `σ_min` over all `(k, m, n)`.
+    pub sigma_min: (f64, f64),
+    /// Smallest and largest `σ_max`.
+    pub sigma_max: (f64, f64),
+    /// Smallest and largest numerical rank (`|λ| > N ε σ_max`).
+    pub rank: (usize, usize),
+}
+
+impl SpectrumRange {
+    fn of(dim: usize, s: impl Iterator<Item = Spectrum>) -> Option<Self> {
+        let mut out: Option<Self> = None;
+        for s in s {
+            let o = out.get_or_insert(Self {
+                dim,
+                sigma_min: (s.sigma_min, s.sigma_min),
+                sigma_max: (s.sigma_max, s.sigma_max),
+                rank: (s.rank, s.rank),
+            });
+            o.sigma_min = (
+                o.sigma_min.0.min(s.sigma_min),
+                o.sigma_min.1.max(s.sigma_min),
+            );
+            o.sigma_max = (
+                o.sigma_max.0.min(s.sigma_max),
+                o.sigma_max.1.max(s.sigma_max),
+            );
+            o.rank = (o.rank.0.min(s.rank), o.rank.1.max(s.rank));
+        }
+        out
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostMapDiagnostics {
+    /// Start of the past horizon, `t₀ = max(0, t − T_H)`.
+    pub t0: f64,
+    /// Past samples that entered the Gramian.
+    pub past_samples: usize,
+    /// Finite `(min, max)` of the raw map, `None` if no value is finite.
+    pub range: Option<(f64, f64)>,
+    /// Spectrum of `W̃` over the map, when computed.
+    pub spectrum: Option<SpectrumRange>,
+}
+
+#[derive(Clone, Debug)]
+pub struct CostMapOutput {
+    /// Raw `U_kmn` as the measure gives it (not normalised).
+    pub map: CostMap,
+    pub status: CostMapStatus,
+    pub diagnostics: CostMapDiagnostics,
+}
+
+/// The prior information `Π = blkdiag(P₃⁻¹, I/σ_θ²)`.
+fn prior_information(
+    settings: &CostMapSettings,
+    input: &CostMapInput<'_>,
+) -> Result<Mat<f64>, CostMapError> {
+    let (n, p) = (input.model.n_states(), input.model.n_theta());
+    let mut pi = Mat::zeros(n + p, n + p);
+    match input.p3 {
+        Some(p3) => {
+            assert!(
+                p3.nrows() == n && p3.ncols() == n,
+                "P₃ is {}×{}, the model has {n} states",
+                p3.nrows(),
+                p3.ncols()
+            );
+            let inv = p3
+                .llt(faer::Side::Lower)
+                .map_err(|e| CostMapError::Input(format!("P₃ is not positive definite ({e:?})")))?
+                .inverse();
+            pi.as_mut().submatrix_mut(0, 0, n, n).copy_from(&inv);
+        }
+        None => {
+            let v = input.p3_initial;
+            if !(v.is_finite() && v > 0.0) {
+                return Err(CostMapError::Input(format!(
+                    "p3_initial must be positive and finite, got {v}"
+                )));
+            }
+            for i in 0..n {
+                pi[(i, i)] = 1.0 / v;
+            }
+        }
+    }
+    for i in n..n + p {
+        pi[(i, i)] = 1.0 / settings.prior_theta_variance;
+    }
+    Ok(pi)
+}
+
+/// Per-area results.
+struct AreaResult {
+    values: Vec<f64>,
+    spectra: Vec<Spectrum>,
+}
+
+/// The cost map `U_kmn` of `settings.measure` at `input.t`.
+pub fn cost_map(
+    settings: &CostMapSettings,
+    input: &CostMapInput<'_>,
+) -> Result<CostMapOutput, CostMapError> {
+    let measure = settings.measure;
+    let plan = Plan::new(settings, input)?;
+    let (n, p) = (plan.n, plan.n_theta);
+    let dim = n + p;
+    let needs_prior = matches!(
+        measure,
+        Measure::InverseSigmaMinPrior
+            | Measure::LogDet
+            | Measure::TraceInverse
+            | Measure::ThetaPosteriorTrace
+    );
+    let prior = if needs_prior {
+        prior_information(settings, input)?
+    } else {
+        Mat::zeros(0, 0)
+    };
+    let psi_future = if measure == Measure::Sensitivity {
+        let psi = input.psi.ok_or_else(|| {
+            CostMapError::Input("the sensitivity measure needs the observer's Ψ".into())
+        })?;
+        assert!(
+            psi.nrows() == n && psi.ncols() == p,
+            "Ψ is {}×{}, need {n}×{p}",
+            psi.nrows(),
+            psi.ncols()
+        );
+        let times: Vec<f64> = (1..=plan.steps)
+            .map(|k| input.t + k as f64 * settings.dt_plan)
+            .collect();
+        propagate(input.model, psi, input.t, &times)
+    } else {
+        Vec::new()
+    };
+    let want_spectrum = input.spectrum || measure == Measure::InverseSigmaMin;
+    let want_gramian = want_spectrum || measure != Measure::Sensitivity;
+
+    let results: Vec<Result<AreaResult, CostMapError>> = (0..plan.areas.len())
+        .into_par_iter()
+        .map_init(
+            || (GramianWorkspace::new(&plan), MeasureWorkspace::new(dim, p)),
+            |(gw, mw), a| {
+                let area = plan.area(a);
+                let mut res = AreaResult {
+                    values: Vec::with_capacity(plan.steps),
+                    spectra: Vec::new(),
+                };
+                if measure == Measure::Sensitivity {
+                    for psi in &psi_future {
+                        let e: f64 = plan.areas[a]
+                            .iter()
+                            .map(|row| {
+                                (0..p)
+                                    .map(|c| {
+                                        let v: f64 = row.iter().map(|(j, w)| w * psi[(j, c)]).sum();
+                                        v * v
+                                    })
+                                    .sum::<f64>()
+                            })
+                            .sum();
+                        res.values.push(-e);
+                    }
+                }
+                if !want_gramian {
+                    return Ok(res);
+                }
+                plan.area_steps(a, gw, |k, w| {
+                    let fail = |what: String| CostMapError::Numerical {
+                        area,
+                        step: k,
+                        what,
+                    };
+                    let spec = if want_spectrum {
+                        let s = mw.spectrum(w).map_err(fail)?;
+                        res.spectra.push(s);
+                        Some(s)
+                    } else {
+                        None
+                    };
+                    match (measure, spec) {
+                        (Measure::Sensitivity, _) => {}
+                        (Measure::InverseSigmaMin, Some(s)) => res.values.push(1.0 / s.sigma_min),
+                        _ => res
+                            .values
+                            .push(mw.value(measure, w, prior.as_ref()).map_err(fail)?),
+                    }
+                    Ok(())
+                })?;
+                Ok(res)
+            },
+        )
+        .collect();
+
+    let (nax, nay) = plan.na;
+    let mut map = CostMap::new(plan.steps, nax, nay);
+    let mut spectra = Vec::new();
+    for (a, r) in results.into_iter().enumerate() {
+        let r = r?;
+        let (m, nn) = plan.area(a);
+        for (k, &u) in r.values.iter().enumerate() {
+            map.set(k + 1, m, nn, u);
+        }
+        spectra.extend(r.spectra);
+    }
+    let non_finite = map.values().iter().filter(|v| !v.is_finite()).count();
+    let range =
+        map.values().iter().copied().filter(|v| v.is_finite()).fold(
+            None,
+            |acc: Option<(f64, f64)>, v| {
+                Some(acc.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+            },
+        );
+    Ok(CostMapOutput {
+        map,
+        status: if non_finite == 0 {
+            CostMapStatus::Finite
+        } else {
+            CostMapStatus::NonFinite { count: non_finite }
+        },
+        diagnostics: CostMapDiagnostics {
+            t0: plan.t0,
+            past_samples: plan.past_samples,
+            range,
+            spectrum: SpectrumRange::of(dim, spectra.into_iter()),
+        },
+    })
+}

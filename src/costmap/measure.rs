@@ -1,0 +1,215 @@
+//! From an extended Gramian `W̃` (`N × N`, symmetric positive semi-definite, `θ` last)
+//! to a cost `U` (lower is better; the planner minimises (42)).
+//!
+//! With the prior information `Π = blkdiag(P₃⁻¹, I/σ_θ²)` and `M = W̃ + Π`:
+//!
+//! | [`Measure`]            | `U`                                   | how                      |
+//! |------------------------|---------------------------------------|--------------------------|
+//! | `InverseSigmaMin`      | `1/σ_min(W̃)` (40)                     | eigenvalues of `W̃`       |
+//! | `InverseSigmaMinPrior` | `1/λ_min(M)`                          | eigenvalues of `M`       |
+//! | `LogDet`               | `−log det M = −2 Σ log L_ii`          | Cholesky `M = L Lᵀ`      |
+//! | `TraceInverse`         | `tr M⁻¹ = ‖L⁻¹‖²_F`                   | Cholesky, `L⁻¹`          |
+//! | `ThetaBlockMinEig`     | `−λ_min(W̃_θθ)`                        | `N_θ × N_θ` eigenvalues  |
+//! | `ThetaPosteriorTrace`  | `tr (M⁻¹)_θθ = ‖L_θθ⁻¹‖²_F`           | Cholesky                 |
+//! | `Sensitivity`          | `−Σ_rows ‖C(Q_mn) Ψ‖²`                 | no Gramian (approximator)|
+//!
+//! `(M⁻¹)_θθ` is the inverse of the Schur complement `M_θθ − M_θc M_cc⁻¹ M_cθ`, which
+//! equals `L_θθ L_θθᵀ` for the trailing `N_θ × N_θ` block of the Cholesky factor, so one
+//! factorisation gives it. `W̃_θθ` is the persistency-of-excitation Gramian `G` of (31)
+//! (Theorem 2's proof: `W̃` has `W` (32) and `G` on its diagonal).
+//!
+//! **(40) as written.** `W̃` is symmetric, so its singular values are the moduli of
+//! its eigenvalues: `σ_min = min_i |λ_i|`, taken literally. A PSD matrix's round-off
+//! eigenvalues are of size `N ε σ_max` with either sign; `|λ|` keeps them as the tiny
+//! positive numbers a direct SVD would return, so `1/σ_min` is finite (and meaningless:
+//! see the numerical rank in the diagnostics). Only an exactly zero `σ_min` gives `+∞`,
+//! which [`crate::costmap::CostMap::normalized`] maps to the worst cost 1.
+//!
+//! **Numerical rank.** `#{i : |λ_i| > N ε σ_max}`, the usual SVD rank tolerance.
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
+use faer::linalg::triangular_inverse::invert_lower_triangular;
+use faer::{Mat, MatRef, Par};
+
+use super::settings::Measure;
+
+/// Spectrum summary of one `W̃`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spectrum {
+    /// `σ_min = min |λ_i|`.
+    pub sigma_min: f64,
+    /// `σ_max = max |λ_i|`.
+    pub sigma_max: f64,
+    /// `#{|λ_i| > N ε σ_max}`.
+    pub rank: usize,
+}
+
+/// Dense workspaces for one thread: allocated once, reused for every area and step.
+pub(crate) struct MeasureWorkspace {
+    m: Mat<f64>,
+    inv: Mat<f64>,
+    eig: Diag<f64>,
+    buf: MemBuffer,
+    n_theta: usize,
+}
+
+impl MeasureWorkspace {
+    pub fn new(dim: usize, n_theta: usize) -> Self {
+        let req = StackReq::any_of(&[
+            self_adjoint_evd_scratch::<f64>(
+                dim,
+                ComputeEigenvectors::No,
+                Par::Seq,
+                Default::default(),
+            ),
+            cholesky_in_place_scratch::<f64>(dim, Par::Seq, Default::default()),
+        ]);
+        Self {
+            m: Mat::zeros(dim, dim),
+            inv: Mat::zeros(dim, dim),
+            eig: Diag::zeros(dim),
+            buf: MemBuffer::new(req),
+            n_theta,
+        }
+    }
+
+    /// Spectrum summary of the symmetric `w`.
+    pub fn spectrum(&mut self, w: MatRef<'_, f64>) -> Result<Spectrum, String> {
+        eigenvalues(&mut self.buf, &mut self.eig, w)?;
+        let e = self.eig.column_vector();
+        Ok(summarise((0..e.nrows()).map(|i| e[i])))
+    }
+
+    /// `self.m = w + prior`.
+    fn load(&mut self, w: MatRef<'_, f64>, prior: MatRef<'_, f64>) {
+        let dim = w.nrows();
+        for j in 0..dim {
+            for i in j..dim {
+                self.m[(i, j)] = w[(i, j)] + prior[(i, j)];
+            }
+        }
+    }
+
+    /// Cholesky of `self.m` in place (lower triangle).
+    fn cholesky(&mut self) -> Result<(), String> {
+        let stack = MemStack::new(&mut self.buf);
+        cholesky_in_place(
+            self.m.as_mut(),
+            Default::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map(|_| ())
+        .map_err(|e| format!("Cholesky of W̃ + Π failed: {e:?}"))
+    }
+
+    /// `U` for every measure except `Sensitivity` (which needs no Gramian). `Err` is a
+    /// numerical failure, described.
+    pub fn value(
+        &mut self,
+        measure: Measure,
+        w: MatRef<'_, f64>,
+        prior: MatRef<'_, f64>,
+    ) -> Result<f64, String> {
+        let dim = w.nrows();
+        let p = self.n_theta;
+        match measure {
+            Measure::InverseSigmaMin => Ok(1.0 / self.spectrum(w)?.sigma_min),
+            Measure::InverseSigmaMinPrior => {
+                self.load(w, prior);
+                eigenvalues(&mut self.buf, &mut self.eig, self.m.as_ref())?;
+                let lmin = self.eig.column_vector()[0];
+                if lmin > 0.0 {
+                    Ok(1.0 / lmin)
+                } else {
+                    Err(format!("λ_min(W̃ + Π) = {lmin:e} is not positive"))
+                }
+            }
+            Measure::LogDet => {
+                self.load(w, prior);
+                self.cholesky()?;
+                Ok(-2.0 * (0..dim).map(|i| self.m[(i, i)].ln()).sum::<f64>())
+            }
+            Measure::TraceInverse => {
+                self.load(w, prior);
+                self.cholesky()?;
+                invert_lower_triangular(self.inv.as_mut(), self.m.as_ref(), Par::Seq);
+                let mut s = 0.0;
+                for j in 0..dim {
+                    for i in j..dim {
+                        s += self.inv[(i, j)] * self.inv[(i, j)];
+                    }
+                }
+                Ok(s)
+            }
+            Measure::ThetaBlockMinEig => {
+                let g = w.submatrix(dim - p, dim - p, p, p);
+                Ok(-min_eig_small(g)?)
+            }
+            Measure::ThetaPosteriorTrace => {
+                self.load(w, prior);
+                self.cholesky()?;
+                let l = self.m.submatrix(dim - p, dim - p, p, p);
+                let mut li = Mat::zeros(p, p);
+                invert_lower_triangular(li.as_mut(), l, Par::Seq);
+                let mut s = 0.0;
+                for j in 0..p {
+                    for i in j..p {
+                        s += li[(i, j)] * li[(i, j)];
+                    }
+                }
+                Ok(s)
+            }
+            Measure::Sensitivity => {
+                unreachable!(
+                    "the sensitivity measure needs no Gramian; the approximator computes it"
+                )
+            }
+        }
+    }
+}
+
+/// Eigenvalues (ascending) of the symmetric `a` (lower triangle read) into `eig`.
+fn eigenvalues(buf: &mut MemBuffer, eig: &mut Diag<f64>, a: MatRef<'_, f64>) -> Result<(), String> {
+    let stack = MemStack::new(buf);
+    self_adjoint_evd(a, eig.as_mut(), None, Par::Seq, stack, Default::default())
+        .map_err(|e| format!("symmetric eigenvalue iteration failed: {e:?}"))
+}
+
+/// σ range and numerical rank of a symmetric matrix from its eigenvalues.
+pub(crate) fn summarise(eigs: impl Iterator<Item = f64> + Clone) -> Spectrum {
+    let dim = eigs.clone().count();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for l in eigs.clone() {
+        lo = lo.min(l.abs());
+        hi = hi.max(l.abs());
+    }
+    let tol = dim as f64 * f64::EPSILON * hi;
+    let rank = eigs.filter(|l| l.abs() > tol).count();
+    Spectrum {
+        sigma_min: lo,
+        sigma_max: hi,
+        rank,
+    }
+}
+
+/// Smallest eigenvalue of a small symmetric block (`N_θ` is 1 or 2 in practice).
+fn min_eig_small(g: MatRef<'_, f64>) -> Result<f64, String> {
+    match g.nrows() {
+        0 => Ok(0.0),
+        1 => Ok(g[(0, 0)]),
+        2 => {
+            let (a, b, d) = (g[(0, 0)], g[(1, 0)], g[(1, 1)]);
+            let mean = 0.5 * (a + d);
+            let rad = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+            Ok(mean - rad)
+        }
+        _ => g
+            .self_adjoint_eigenvalues(faer::Side::Lower)
+            .map(|v| v[0])
+            .map_err(|e| format!("eigenvalues of W̃_θθ failed: {e:?}")),
+    }
+}
