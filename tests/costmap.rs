@@ -121,13 +121,14 @@ fn transition_is_identity_at_start_and_a_semigroup() {
     let rk4 = rel_diff(direct.as_ref(), fine.as_ref());
     println!(
         "transition (paper model, [10, 60] s): semigroup rel. error {semigroup:.2e}, \
-         RK4 (0.25 s vs 0.05 s) rel. error {rk4:.2e}, ‖Φ̃‖_F = {:.3}",
+         RK4 (0.5 s vs 0.05 s) rel. error {rk4:.2e}, ‖Φ̃‖_F = {:.3}",
         frob(direct.as_ref())
     );
-    // Global RK4 error ≈ T h⁴ |λ|⁵ / 120 with |λ| ≲ 0.2 s⁻¹, h = 0.25 s, T = 50 s:
-    // about 5e-10 relative; 1e-8 leaves room and still catches a wrong stage.
-    assert!(semigroup < 1e-8, "semigroup error {semigroup:e}");
-    assert!(rk4 < 1e-8, "RK4 error {rk4:e}");
+    // Global RK4 error ≲ T h⁴ |λ|⁵ / 120 with |λ| ≲ 0.2 s⁻¹, h = 0.5 s, T = 50 s:
+    // at most 8e-6, measured 3e-9 (most modes are slower). 1e-7 still catches a wrong
+    // stage weight, which makes the scheme O(h²) or worse (error ~1e-4).
+    assert!(semigroup < 1e-7, "semigroup error {semigroup:e}");
+    assert!(rk4 < 1e-7, "RK4 error {rk4:e}");
     // The θ block really is integrated: Γ ≠ 0 over 50 s of a moving source.
     let gamma = direct.as_ref().submatrix(0, 81, 81, 2);
     assert!(frob(gamma) > 1.0, "‖Γ‖ = {}", frob(gamma));
@@ -142,7 +143,9 @@ fn transition_matches_matrix_exponential_on_a_time_invariant_system() {
         let tr = Transition::integrate(&model, 1.0, &[1.0 + tau]);
         let e = expm(&(&at * faer::Scale(tau)));
         let d = rel_diff(tr.full(0).as_ref(), e.as_ref());
-        assert!(d < 1e-10, "τ = {tau}: rel. diff {d:e}");
+        // RK4 at h ≤ 0.5 s on |λ| ≲ 0.3 s⁻¹: measured ≤ 4e-10; Taylor expm is exact
+        // to round-off (1e-15).
+        assert!(d < 1e-8, "τ = {tau}: rel. diff {d:e}");
     }
 }
 
@@ -651,4 +654,38 @@ fn timing_of_a_paper_size_cost_map() {
             );
         }
     }
+}
+
+#[test]
+#[ignore = "timing; run with --ignored --nocapture"]
+fn timing_of_the_transition_matrix() {
+    let s = Scenario::paper();
+    let model = s.process_model();
+    let times: Vec<f64> = (0..=160).map(|i| 60.0 + 0.5 * i as f64).collect();
+    let start = std::time::Instant::now();
+    let tr = Transition::integrate(&model, 60.0, &times);
+    println!(
+        "Φ̃ over 80 s at 161 nodes: {:.1} ms",
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    std::hint::black_box(tr);
+    let mut ops = model.operators(0.0);
+    let start = std::time::Instant::now();
+    for i in 0..1000 {
+        model.update(i as f64 * 0.1, &mut ops);
+    }
+    println!(
+        "1000 operator updates: {:.1} ms",
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    let x = Mat::<f64>::zeros(81, 83);
+    let mut y = Mat::<f64>::zeros(81, 83);
+    let start = std::time::Instant::now();
+    for _ in 0..1000 {
+        ops.a.mul_mat(x.as_ref(), y.as_mut());
+    }
+    println!(
+        "1000 Csr::mul_mat 81×83: {:.1} ms",
+        start.elapsed().as_secs_f64() * 1e3
+    );
 }

@@ -15,19 +15,18 @@
 //! The integrator is classical RK4 with the sparse `A(t)` (`Csr::mul_mat`), the
 //! operators evaluated at `s`, `s + h/2`, `s + h`. Between consecutive requested times
 //! the step is at most [`MAX_RK4_STEP`]; the spectrum of `A(t)` on the paper grid lies
-//! within about `0.2 s⁻¹` of the origin, so `|hλ| ≤ 0.05` and the local error is far
+//! within about `0.2 s⁻¹` of the origin, so `|hλ| ≤ 0.1` and the local error is far
 //! below the quadrature error (the semigroup test in `tests/costmap.rs` measures it).
 //!
 //! The same right-hand side `Ẋ = A X + [0 B]` propagates the observer's sensitivity
 //! `Ψ` open loop (`Ψ̇ = A Ψ + B`, the gain term `−L C Ψ` of (20) dropped because the
 //! future gain is unknown): [`propagate`] with `X₀ = Ψ(t)`.
-use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::{Mat, MatMut, MatRef};
+use faer::{Mat, MatRef};
 
 use crate::process::{Operators, ProcessModel};
 
 /// Largest RK4 step (s) between requested times.
-pub const MAX_RK4_STEP: f64 = 0.25;
+pub const MAX_RK4_STEP: f64 = 0.5;
 
 /// Dense `Ã(t)` of (37) (tests and small systems).
 pub fn extended_a(ops: &Operators) -> Mat<f64> {
@@ -126,7 +125,7 @@ pub fn propagate(
             for i in 0..steps {
                 let t0 = s + i as f64 * h;
                 let t1 = if i + 1 == steps { tau } else { t0 + h };
-                rk.step(model, x.as_mut(), t0, t1);
+                rk.step(model, &mut x, t0, t1);
             }
         }
         s = s.max(tau);
@@ -135,7 +134,8 @@ pub fn propagate(
     out
 }
 
-/// RK4 for `Ẋ = A X + [0 B]` with preallocated stages and operators.
+/// RK4 for `Ẋ = A X + [0 B]` with preallocated stages and operators. The kernels
+/// work on contiguous columns (faer's owned matrices are column-major).
 struct Rk4Mat {
     o0: Operators,
     om: Operators,
@@ -157,19 +157,32 @@ impl Rk4Mat {
         }
     }
 
-    /// `out = A X + [0 B]`.
-    fn rhs(ops: &Operators, x: MatRef<'_, f64>, mut out: MatMut<'_, f64>) {
-        ops.a.mul_mat(x, out.rb_mut());
+    /// `out = A X + [0 B]`, column by column over the CSR rows of `A`.
+    fn rhs(ops: &Operators, x: &Mat<f64>, out: &mut Mat<f64>) {
+        let a = &ops.a;
         let w = x.ncols();
         let p = ops.b.ncols();
-        for j in 0..p {
-            for i in 0..x.nrows() {
-                out[(i, w - p + j)] += ops.b[(i, j)];
+        for c in 0..w {
+            let xc = x.col_as_slice(c);
+            let oc = out.col_as_slice_mut(c);
+            for (i, o) in oc.iter_mut().enumerate() {
+                let r = a.indptr[i]..a.indptr[i + 1];
+                *o = a.indices[r.clone()]
+                    .iter()
+                    .zip(&a.values[r])
+                    .map(|(&j, &v)| v * xc[j])
+                    .sum();
+            }
+            if c + p >= w {
+                let bc = ops.b.col_as_slice(c + p - w);
+                for (o, b) in oc.iter_mut().zip(bc) {
+                    *o += b;
+                }
             }
         }
     }
 
-    fn step(&mut self, model: &ProcessModel, mut x: MatMut<'_, f64>, t0: f64, t1: f64) {
+    fn step(&mut self, model: &ProcessModel, x: &mut Mat<f64>, t0: f64, t1: f64) {
         let h = t1 - t0;
         if self.o0.t != t0 {
             model.update(t0, &mut self.o0);
@@ -178,17 +191,22 @@ impl Rk4Mat {
         model.update(t1, &mut self.o1);
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
-        Self::rhs(&self.o0, x.rb(), k1.as_mut());
-        axpy_into(tmp.as_mut(), x.rb(), 0.5 * h, k1.as_ref());
-        Self::rhs(&self.om, tmp.as_ref(), k2.as_mut());
-        axpy_into(tmp.as_mut(), x.rb(), 0.5 * h, k2.as_ref());
-        Self::rhs(&self.om, tmp.as_ref(), k3.as_mut());
-        axpy_into(tmp.as_mut(), x.rb(), h, k3.as_ref());
-        Self::rhs(&self.o1, tmp.as_ref(), k4.as_mut());
-        for j in 0..x.ncols() {
-            for i in 0..x.nrows() {
-                x[(i, j)] +=
-                    h / 6.0 * (k1[(i, j)] + 2.0 * k2[(i, j)] + 2.0 * k3[(i, j)] + k4[(i, j)]);
+        Self::rhs(&self.o0, x, k1);
+        axpy_into(tmp, x, 0.5 * h, k1);
+        Self::rhs(&self.om, tmp, k2);
+        axpy_into(tmp, x, 0.5 * h, k2);
+        Self::rhs(&self.om, tmp, k3);
+        axpy_into(tmp, x, h, k3);
+        Self::rhs(&self.o1, tmp, k4);
+        for c in 0..x.ncols() {
+            let (a, b, cc, d) = (
+                k1.col_as_slice(c),
+                k2.col_as_slice(c),
+                k3.col_as_slice(c),
+                k4.col_as_slice(c),
+            );
+            for (i, xi) in x.col_as_slice_mut(c).iter_mut().enumerate() {
+                *xi += h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * cc[i] + d[i]);
             }
         }
         std::mem::swap(&mut self.o0, &mut self.o1);
@@ -196,10 +214,11 @@ impl Rk4Mat {
 }
 
 /// `out = x + a k`.
-fn axpy_into(mut out: MatMut<'_, f64>, x: MatRef<'_, f64>, a: f64, k: MatRef<'_, f64>) {
-    for j in 0..x.ncols() {
-        for i in 0..x.nrows() {
-            out[(i, j)] = x[(i, j)] + a * k[(i, j)];
+fn axpy_into(out: &mut Mat<f64>, x: &Mat<f64>, a: f64, k: &Mat<f64>) {
+    for c in 0..x.ncols() {
+        let (xc, kc) = (x.col_as_slice(c), k.col_as_slice(c));
+        for (i, o) in out.col_as_slice_mut(c).iter_mut().enumerate() {
+            *o = xc[i] + a * kc[i];
         }
     }
 }
