@@ -592,6 +592,10 @@ fn writes_csv_and_pngs_atomically() {
     input.samples = &samples;
     let settings = CostMapSettings::default();
     let out = cost_map(&settings, &input).unwrap();
+    // To look at the pictures: SPILLSENSE_PLOT_DIR=/some/dir.
+    if let Some(d) = std::env::var_os("SPILLSENSE_PLOT_DIR") {
+        write_cost_map_pngs(&out.map, 50.0, 50.0, std::path::Path::new(&d), "U").unwrap();
+    }
     let dir = tempfile::tempdir().unwrap();
     let files = write_cost_map_pngs(&out.map, 50.0, 50.0, dir.path(), "U").unwrap();
     assert_eq!(files.len(), 8);
@@ -688,4 +692,21 @@ fn timing_of_the_transition_matrix() {
         "1000 Csr::mul_mat 81×83: {:.1} ms",
         start.elapsed().as_secs_f64() * 1e3
     );
+}
+
+#[test]
+fn open_loop_sensitivity_is_the_gamma_block() {
+    // Ψ(τ) = Φ(τ, t) Ψ(t) + Γ(τ, t): `propagate` from Ψ(t) against the transition.
+    let s = Scenario::paper();
+    let model = s.process_model();
+    let (t, tau) = (40.0, 75.0);
+    let psi_t = open_loop_psi(&model, t);
+    let psi = propagate(&model, psi_t.as_ref(), t, &[tau]).pop().unwrap();
+    let tr = Transition::integrate(&model, t, &[tau]);
+    let x = &tr.top[0];
+    let want = x.as_ref().submatrix(0, 0, 81, 81) * &psi_t + x.as_ref().submatrix(0, 81, 81, 2);
+    let d = rel_diff(psi.as_ref(), want.as_ref());
+    // Same RK4 steps on a linear system: equal up to round-off.
+    assert!(d < 1e-12, "rel. diff {d:e}");
+    assert!(frob(psi_t.as_ref()) > 1.0);
 }

@@ -50,6 +50,8 @@ pub struct Spectrum {
 pub(crate) struct MeasureWorkspace {
     m: Mat<f64>,
     inv: Mat<f64>,
+    /// `L_θθ⁻¹`.
+    small: Mat<f64>,
     eig: Diag<f64>,
     buf: MemBuffer,
     n_theta: usize,
@@ -69,6 +71,7 @@ impl MeasureWorkspace {
         Self {
             m: Mat::zeros(dim, dim),
             inv: Mat::zeros(dim, dim),
+            small: Mat::zeros(n_theta, n_theta),
             eig: Diag::zeros(dim),
             buf: MemBuffer::new(req),
             n_theta,
@@ -153,7 +156,7 @@ impl MeasureWorkspace {
                 self.load(w, prior);
                 self.cholesky()?;
                 let l = self.m.submatrix(dim - p, dim - p, p, p);
-                let mut li = Mat::zeros(p, p);
+                let li = &mut self.small;
                 invert_lower_triangular(li.as_mut(), l, Par::Seq);
                 let mut s = 0.0;
                 for j in 0..p {
@@ -211,5 +214,81 @@ fn min_eig_small(g: MatRef<'_, f64>) -> Result<f64, String> {
             .self_adjoint_eigenvalues(faer::Side::Lower)
             .map(|v| v[0])
             .map_err(|e| format!("eigenvalues of W̃_θθ failed: {e:?}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::linalg::solvers::DenseSolveCore;
+    use rand::{Rng, SeedableRng};
+
+    /// A seeded SPD-ish `W` (rank-deficient PSD) and a diagonal prior.
+    fn fixture(dim: usize, rank: usize) -> (Mat<f64>, Mat<f64>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let f = Mat::from_fn(rank, dim, |_, _| rng.random_range(-1.0..1.0));
+        let w = f.transpose() * &f;
+        let prior = Mat::from_fn(dim, dim, |i, j| {
+            if i == j {
+                0.01 + 0.1 * i as f64 / dim as f64
+            } else {
+                0.0
+            }
+        });
+        (w, prior)
+    }
+
+    #[test]
+    fn measures_match_dense_formulas() {
+        let (dim, p) = (12, 2);
+        let (w, prior) = fixture(dim, 5);
+        let m = &w + &prior;
+        let eig = m.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        let inv = m.partial_piv_lu().inverse();
+        let mut ws = MeasureWorkspace::new(dim, p);
+        let u = |ws: &mut MeasureWorkspace, me| ws.value(me, w.as_ref(), prior.as_ref()).unwrap();
+        // Sizes: dim 12, values O(1..100); 1e-10 relative is round-off with margin.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-10 * b.abs().max(1.0);
+        let logdet: f64 = eig.iter().map(|l| l.ln()).sum();
+        assert!(close(u(&mut ws, Measure::LogDet), -logdet));
+        let tr: f64 = (0..dim).map(|i| inv[(i, i)]).sum();
+        assert!(close(u(&mut ws, Measure::TraceInverse), tr));
+        let trt: f64 = (dim - p..dim).map(|i| inv[(i, i)]).sum();
+        assert!(close(u(&mut ws, Measure::ThetaPosteriorTrace), trt));
+        assert!(close(
+            u(&mut ws, Measure::InverseSigmaMinPrior),
+            1.0 / eig[0]
+        ));
+        let g = w.as_ref().submatrix(dim - p, dim - p, p, p).to_owned();
+        let ge = g.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        assert!(close(u(&mut ws, Measure::ThetaBlockMinEig), -ge[0]));
+        // (40): W has rank 5 of 12, so σ_min is round-off, far below N ε σ_max.
+        let s = ws.spectrum(w.as_ref()).unwrap();
+        assert_eq!(s.rank, 5);
+        assert!(s.sigma_min < 12.0 * f64::EPSILON * s.sigma_max);
+        assert!(close(
+            u(&mut ws, Measure::InverseSigmaMin),
+            1.0 / s.sigma_min
+        ));
+    }
+
+    #[test]
+    fn indefinite_matrix_is_a_numerical_error_not_a_panic() {
+        let (dim, p) = (6, 2);
+        let (w, _) = fixture(dim, 3);
+        let bad = Mat::from_fn(dim, dim, |i, j| if i == j { -1.0 } else { 0.0 });
+        let mut ws = MeasureWorkspace::new(dim, p);
+        for m in [
+            Measure::LogDet,
+            Measure::TraceInverse,
+            Measure::ThetaPosteriorTrace,
+            Measure::InverseSigmaMinPrior,
+        ] {
+            let e = ws.value(m, w.as_ref(), bad.as_ref()).unwrap_err();
+            assert!(
+                e.contains("Cholesky") || e.contains("not positive"),
+                "{m:?}: {e}"
+            );
+        }
     }
 }

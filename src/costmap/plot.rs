@@ -65,6 +65,15 @@ impl Scale {
     }
 }
 
+/// A colour-bar tick label.
+fn tick(v: f64) -> String {
+    if v == 0.0 || (1e-2..1e4).contains(&v.abs()) {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
 fn plot_err<E: std::fmt::Display>(e: E) -> CostMapError {
     CostMapError::Plot(e.to_string())
 }
@@ -126,6 +135,10 @@ fn draw(
         .y_desc("y (m), area centres D_xy n")
         .x_labels(map.nx.min(10))
         .y_labels(map.ny.min(10))
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .draw()
         .map_err(plot_err)?;
     chart
@@ -157,7 +170,8 @@ fn draw(
         .disable_mesh()
         .disable_x_axis()
         .y_labels(6)
-        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .y_label_style(("sans-serif", 14))
+        .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(plot_err)?;
     let steps = 100;
