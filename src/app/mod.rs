@@ -38,9 +38,10 @@ pub(crate) fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
 
 /// The cost source of the adaptive strategy: the Gramian measure the scenario chooses.
 pub(crate) fn gramian_cost_source(
-    _s: &crate::scenario::Scenario,
+    s: &crate::scenario::Scenario,
 ) -> Result<Box<dyn crate::simulation::strategies::CostSource>, AppError> {
-    Err(AppError::Invalid(
-        "the Gramian cost map is not wired in yet".into(),
-    ))
+    Ok(Box::new(crate::simulation::strategies::GramianCost {
+        sensor: s.sensing.model,
+        p3_initial: s.observer.p3_initial,
+    }))
 }

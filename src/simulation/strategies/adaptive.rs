@@ -8,9 +8,10 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::costmap::{Area, CostMap, CostMapSettings};
+use crate::costmap::{cost_map, Area, CostMap, CostMapInput, CostMapSettings, CostMapStatus};
 use crate::grid::Grid;
 use crate::planning::{PlanRequest, Planner, PlannerSettings, RecedingPlanner};
+use crate::sensing::SensorModel;
 use crate::simulation::strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};
 use crate::vehicle::{
     Reference, SplineReference, SplineStart, SwitchedReference, UavState, Waypoint,
@@ -57,6 +58,35 @@ impl CostSource for RandomCost {
             }
         }
         Ok((map, String::new()))
+    }
+}
+
+/// The cost approximator (35)–(41) with the scenario's measure.
+pub struct GramianCost {
+    pub sensor: SensorModel,
+    /// `P₃(0)` scale, the prior when the observer's `P₃` at `t₀` is not available.
+    pub p3_initial: f64,
+}
+
+impl CostSource for GramianCost {
+    fn cost(
+        &mut self,
+        ctx: &PlanContext<'_>,
+        settings: &CostMapSettings,
+    ) -> Result<(CostMap, String), String> {
+        let mut input = CostMapInput::new(ctx.model, ctx.t);
+        input.sensor = self.sensor;
+        input.samples = ctx.past;
+        input.p3 = ctx.prior_p3.map(|m| m.as_ref());
+        input.p3_initial = self.p3_initial;
+        input.psi = Some(ctx.psi.as_ref());
+        let out = cost_map(settings, &input).map_err(|e| e.to_string())?;
+        let note = match (out.status, out.diagnostics.range) {
+            (CostMapStatus::Finite, Some((lo, hi))) => format!("U in [{lo:.3e}, {hi:.3e}]"),
+            (CostMapStatus::NonFinite { count }, _) => format!("{count} non-finite costs"),
+            _ => String::new(),
+        };
+        Ok((out.map, note))
     }
 }
 

@@ -2,5 +2,5 @@
 mod adaptive;
 mod baselines;
 
-pub use adaptive::{Adaptive, CostSource, RandomCost};
+pub use adaptive::{Adaptive, CostSource, GramianCost, RandomCost};
 pub use baselines::{Circular, Lawnmower, StaticSensors};
