@@ -9,7 +9,9 @@
 //! - [`vehicle`]: UAV dynamics (11)–(12) and the tracking controller (15).
 pub mod costmap;
 pub mod estimation;
+pub mod geo;
 pub mod grid;
+pub mod io;
 pub mod planning;
 pub mod process;
 pub mod report;
