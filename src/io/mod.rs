@@ -14,6 +14,7 @@ pub mod ais;
 mod atomic;
 mod cf_time;
 pub mod mission;
+#[cfg_attr(not(feature = "netcdf"), allow(dead_code))]
 mod resample;
 
 #[cfg(feature = "netcdf")]

@@ -36,12 +36,13 @@
 //! including the domain edge `(N + 1) h` (boundary nodes included), `s` = the grid
 //! spacing by default; output times are the file's steps from the last at or before
 //! the window's start to the first at or after its end (resampled to the smallest
-//! step if the file's steps are irregular). Bilinear in lat/lon, linear in time, east/
-//! north components turned into grid components with the frame's Jacobian. Wind is
+//! step if the file's steps are irregular). East/north components are turned into grid
+//! components with the frame's Jacobian at each file node, then interpolated bilinearly
+//! in lat/lon and linearly in time. Wind is
 //! sampled at the current's output times (held at its own ends) and added as
 //! `u = u_current + windage · u_wind` (default windage 3 %, [`DEFAULT_WINDAGE`]).
 use super::cf_time::{calendar_supported, CfTimeUnits};
-use super::resample::{to_grid, Block, FillPolicy, MonoAxis, NodeWeights};
+use super::resample::{Block, FillPolicy, MonoAxis, NodeWeights};
 use crate::geo::{wrap180, Epoch, LocalFrame};
 use crate::grid::Grid;
 use crate::process::{Axis, GriddedFlow};
@@ -406,7 +407,6 @@ fn output_nodes(frame: &LocalFrame, x: &Axis, y: &Axis) -> Vec<NodeWeights> {
                 lat,
                 lon,
                 cell: (0, 0.0, 0, 0.0),
-                jacobian: frame.jacobian(lat, lon),
             });
         }
     }
@@ -544,7 +544,19 @@ fn load(
             notes,
         )?;
     }
-    let [u, v] = data;
+    let [mut u, mut v] = data;
+    // East/north → grid components at each file node (see `super::resample`).
+    for j in 0..=(j1 - j0) {
+        for i in 0..=(i1 - i0) {
+            let jac = req.frame.jacobian(lat.values[j0 + j], lon.values[i0 + i]);
+            for k in 0..n_t {
+                let o = (k * n_lat + j) * n_lon + i;
+                let (e, n) = (u[o], v[o]);
+                u[o] = jac[0][0] * e + jac[0][1] * n;
+                v[o] = jac[1][0] * e + jac[1][1] * n;
+            }
+        }
+    }
     Ok(Loaded {
         block: Block {
             n_lat,
@@ -754,7 +766,7 @@ pub fn read_forcing(
     for it in 0..t.len {
         let tt = t.start + it as f64 * t.step;
         for (k, n) in nodes.iter().enumerate() {
-            let (mut en, skipped) = cur
+            let (mut a, skipped) = cur
                 .block
                 .sample(n, tt, req.fill)
                 .map_err(|m| missing_error(&cur, m))?;
@@ -765,11 +777,10 @@ pub fn read_forcing(
                     .sample(&wind_nodes[k], tt, req.fill)
                     .map_err(|m| missing_error(wl, m))?;
                 bridged += usize::from(ws);
-                en = [en[0] + windage * we[0], en[1] + windage * we[1]];
+                a = [a[0] + windage * we[0], a[1] + windage * we[1]];
             }
-            let g = to_grid(n, en);
-            u.push(g[0]);
-            v.push(g[1]);
+            u.push(a[0]);
+            v.push(a[1]);
         }
     }
     if bridged > 0 {

@@ -1,7 +1,10 @@
 //! Resampling a vector field given on a lat/lon/time grid onto the local grid:
-//! bilinear in (lat, lon), linear in time, then turned from east/north components into
-//! grid components with the frame's Jacobian at each node
-//! ([`crate::geo::LocalFrame::velocity_to_local`]).
+//! bilinear in (lat, lon), linear in time. The block holds grid components: the
+//! reader turns each file node's east/north components with the frame's Jacobian at
+//! that node ([`crate::geo::LocalFrame::velocity_to_local`]) before interpolating, so
+//! a field that is affine in grid metres is reproduced up to the non-affinity of the
+//! lat/lon → metres map alone (the axes' turn across a cell, meridian convergence,
+//! would otherwise add an error of order Δθ·Δa/4).
 //!
 //! Missing values (fill values, NaN) are either an error or left out of the weighted
 //! sum, whose weights are then renormalised over the valid corners ([`FillPolicy`]).
@@ -12,8 +15,10 @@ pub enum FillPolicy {
     /// Fail, naming the place and time.
     #[default]
     Error,
-    /// Interpolate from the valid corners only (weights renormalised); fail only where
-    /// all corners in space and time are missing. The count is reported in the notes.
+    /// Interpolate from the valid corners only (weights renormalised); where every
+    /// weighted corner is missing, take the mean of the valid corners of the cell and
+    /// time interval; fail only where all of those are missing too. The count of
+    /// bridged samples is reported in the notes.
     ValidNeighbours,
 }
 
@@ -75,10 +80,10 @@ pub(crate) struct NodeWeights {
     pub lon: f64,
     /// `(i_lat, f_lat, i_lon, f_lon)` into the (sub-)block.
     pub cell: (usize, f64, usize, f64),
-    pub jacobian: [[f64; 2]; 2],
 }
 
-/// A vector field on a lat/lon/time block, `[k][j][i]` (time, lat, lon), NaN = missing.
+/// A vector field (grid components) on a lat/lon/time block, `[k][j][i]` (time, lat,
+/// lon), NaN = missing.
 pub(crate) struct Block {
     pub n_lat: usize,
     pub n_lon: usize,
@@ -109,7 +114,7 @@ impl Block {
         (k, (t - self.times[k]) / (self.times[k + 1] - self.times[k]))
     }
 
-    /// East/north value at a node and time; `Err` on missing data under the policy.
+    /// Grid components at a node and time; `Err` on missing data under the policy.
     /// The `bool` says whether a missing corner was left out.
     pub fn sample(
         &self,
@@ -144,6 +149,21 @@ impl Block {
                     }
                 }
             }
+            if wsum == 0.0 && policy == FillPolicy::ValidNeighbours {
+                // Every weighted corner is missing: the mean of the valid corners of
+                // the surrounding cell and time interval.
+                for kk in k..(k + 2).min(self.times.len()) {
+                    for jj in j..j + 2 {
+                        for ii in i..i + 2 {
+                            let val = data[(kk * self.n_lat + jj) * self.n_lon + ii];
+                            if !val.is_nan() {
+                                sum += val;
+                                wsum += 1.0;
+                            }
+                        }
+                    }
+                }
+            }
             if wsum == 0.0 {
                 return Err(self.missing(node, t, c));
             }
@@ -160,15 +180,6 @@ impl Block {
             component,
         }
     }
-}
-
-/// Grid components of an east/north vector at a node.
-pub(crate) fn to_grid(node: &NodeWeights, en: [f64; 2]) -> [f64; 2] {
-    let j = node.jacobian;
-    [
-        j[0][0] * en[0] + j[0][1] * en[1],
-        j[1][0] * en[0] + j[1][1] * en[1],
-    ]
 }
 
 #[cfg(test)]
