@@ -770,6 +770,74 @@ mod netcdf_files {
         assert_eq!(files_in(out.path()), vec!["imported.nc"]);
     }
 
+    /// Found by standard_name under an unusual name, 2-D `nav_lat(y, x)`/`nav_lon(y, x)`
+    /// that form a regular grid, `hours since` with irregular steps (resampled onto the
+    /// smallest step; a field linear in time is kept exactly up to f32 rounding).
+    #[test]
+    fn standard_names_2d_coordinates_and_irregular_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nemo.nc");
+        let hours = [9.5, 10.0, 10.25, 11.0];
+        let (ny, nx) = (3, 4);
+        {
+            let mut f = netcdf::create(&path).unwrap();
+            f.add_dimension("time_counter", 4).unwrap();
+            f.add_dimension("y", ny).unwrap();
+            f.add_dimension("x", nx).unwrap();
+            let mut t = f
+                .add_variable::<f64>("time_counter", &["time_counter"])
+                .unwrap();
+            t.put_attribute("standard_name", "time").unwrap();
+            t.put_attribute("units", "hours since 2026-12-14").unwrap();
+            t.put_values(&hours, ..).unwrap();
+            let lat: Vec<f64> = (0..ny * nx)
+                .map(|k| 59.99 + 0.01 * (k / nx) as f64)
+                .collect();
+            let lon: Vec<f64> = (0..ny * nx)
+                .map(|k| 4.98 + 0.01 * (k % nx) as f64)
+                .collect();
+            for (name, vals) in [("nav_lat", &lat), ("nav_lon", &lon)] {
+                let mut c = f.add_variable::<f64>(name, &["y", "x"]).unwrap();
+                c.put_values(vals, ..).unwrap();
+            }
+            for (name, sn, val) in [
+                ("U_surf", "surface_eastward_sea_water_velocity", 0.1f32),
+                ("V_surf", "surface_northward_sea_water_velocity", 0.0f32),
+            ] {
+                let mut v = f
+                    .add_variable::<f32>(name, &["time_counter", "y", "x"])
+                    .unwrap();
+                v.put_attribute("standard_name", sn).unwrap();
+                let data: Vec<f32> = (0..4 * ny * nx)
+                    .map(|k| {
+                        val + if val > 0.0 {
+                            1e-5 * ((hours[k / 12] - 10.0) * 3600.0) as f32
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                v.put_values(&data, ..).unwrap();
+            }
+            f.close().unwrap();
+        }
+        let frame = LocalFrame::new(LAT0, LON0, 0.0);
+        let f = read_current(&path, &request(&frame, [-1800.0, 300.0])).unwrap();
+        assert!(
+            f.variables[0].contains("U_surf, V_surf"),
+            "{:?}",
+            f.variables
+        );
+        assert_eq!(
+            (f.flow.t.start, f.flow.t.step, f.flow.t.len),
+            (-1800.0, 900.0, 4)
+        );
+        for &t in &[-1800.0, -450.0, 0.0, 300.0, 900.0] {
+            let a = f.flow.velocity(t, [250.0, 250.0]);
+            assert!((a[0] - (0.1 + 1e-5 * t)).abs() < 1e-6, "t {t}: {a:?}");
+        }
+    }
+
     fn meta() -> CfMetadata<'static> {
         CfMetadata {
             title: "spillsense test",

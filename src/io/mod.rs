@@ -18,6 +18,8 @@ pub mod mission;
 mod resample;
 
 #[cfg(feature = "netcdf")]
+mod cf_vars;
+#[cfg(feature = "netcdf")]
 pub mod cf_writer;
 #[cfg(feature = "netcdf")]
 pub mod current_writer;
