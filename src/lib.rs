@@ -10,7 +10,9 @@
 pub mod app;
 pub mod costmap;
 pub mod estimation;
+pub mod geo;
 pub mod grid;
+pub mod io;
 pub mod planning;
 pub mod process;
 pub mod report;
