@@ -214,6 +214,7 @@ pub fn run(
                 observers: &mut [&mut dyn Observe]| {
         if k % record_every == 0 || k == steps {
             let rp = refs_at(refs, t, q);
+            let var: Vec<f64> = (0..obs.n()).map(|i| obs.p3[(i, i)]).collect();
             let rec = StepRecord {
                 t,
                 theta: &theta,
@@ -226,6 +227,8 @@ pub fn run(
                 plan_status: status,
                 plan_seconds: plan_s,
                 limit_hit: limit,
+                estimate: chat,
+                variance: &var,
             };
             for o in observers.iter_mut() {
                 o.observe_step(&rec);

@@ -34,6 +34,10 @@ pub struct StepRecord<'a> {
     pub plan_seconds: f64,
     /// Whether a force limit bound or a speed limit was exceeded in the last interval.
     pub limit_hit: bool,
+    /// The estimate `ĉ = ẑ + Ψ θ̂` on the grid (natural ordering).
+    pub estimate: &'a [f64],
+    /// The diagonal of `P₃`: the observer's variance of each node's state.
+    pub variance: &'a [f64],
 }
 
 /// `|χ₃|` over the grid at one time, with the sensor paths so far (Figs 4–6).
