@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use spillsense::app;
+use spillsense::planning::{self, Backend, PlannerSettings};
 use spillsense::scenario::{Scenario, StrategyKind};
 
 #[derive(Parser)]
@@ -39,6 +40,39 @@ enum Command {
         /// Strategies to run (default: the scenario's `strategies.run`).
         #[arg(long, value_delimiter = ',')]
         strategies: Vec<String>,
+    },
+    /// Plan once on a given cost map and print the plan as JSON.
+    Plan {
+        /// Cost map CSV `k,m,n,U` (1-based step and area indices), as the cost map writes it.
+        #[arg(long)]
+        cost: PathBuf,
+        /// The area `M,N` each UAV holds now; one per UAV.
+        #[arg(long = "start", required = true, value_parser = planning::parse_area)]
+        starts: Vec<(usize, usize)>,
+        /// highs | microlp | exact
+        #[arg(long, default_value = "highs")]
+        backend: String,
+        /// Solver time limit, s.
+        #[arg(long, default_value_t = PlannerSettings::default().time_limit_s)]
+        time_limit: f64,
+        /// Relative MIP gap.
+        #[arg(long, default_value_t = PlannerSettings::default().mip_rel_gap)]
+        gap: f64,
+        /// Allow a UAV to hold its area for a step.
+        #[arg(long)]
+        hover: bool,
+        /// Drop the anti-winding constraint.
+        #[arg(long, conflicts_with = "anti_winding")]
+        no_anti_winding: bool,
+        /// Anti-winding threshold (L∞ areas between steps k and k+2).
+        #[arg(long)]
+        anti_winding: Option<usize>,
+        /// Minimum L∞ distance between UAVs at the same step.
+        #[arg(long, default_value_t = PlannerSettings::default().separation)]
+        separation: usize,
+        /// An area `M,N` no UAV may enter; repeatable.
+        #[arg(long = "no-fly", value_parser = planning::parse_area)]
+        no_fly: Vec<(usize, usize)>,
     },
     /// Run one strategy, same output layout as `compare`.
     Run {
@@ -92,6 +126,46 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 "wall time {:.1} s; outputs in {}",
                 t.elapsed().as_secs_f64(),
                 out.display()
+            );
+        }
+        Command::Plan {
+            cost,
+            starts,
+            backend,
+            time_limit,
+            gap,
+            hover,
+            no_anti_winding,
+            anti_winding,
+            separation,
+            no_fly,
+        } => {
+            let mut settings = PlannerSettings::default();
+            settings.backend = match backend.as_str() {
+                "highs" => Backend::Highs,
+                "microlp" => Backend::Microlp,
+                "exact" => Backend::Exact,
+                other => {
+                    return Err(app::AppError::Invalid(format!(
+                        "--backend `{other}`: expected highs, microlp or exact"
+                    )))
+                }
+            };
+            settings.time_limit_s = time_limit;
+            settings.mip_rel_gap = gap;
+            settings.hover = hover;
+            if no_anti_winding {
+                settings.anti_winding = None;
+            } else if let Some(d) = anti_winding {
+                settings.anti_winding = Some(d);
+            }
+            settings.separation = separation;
+            settings.no_fly = no_fly;
+            let json = planning::run_plan_cli(&cost, &starts, &settings)
+                .map_err(|e| app::AppError::Invalid(e.to_string()))?;
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&json).unwrap_or_default()
             );
         }
         Command::Run {

@@ -34,11 +34,20 @@ fn adaptive_beats_static_and_circular_on_both_integrals() {
             b.summary.concentration_error_integral,
             a.summary.concentration_error_integral
         );
-        assert!(a.summary.theta_error_integral < b.summary.theta_error_integral, "θ: adaptive vs {}", b.name);
-        assert!(a.summary.concentration_error_integral < b.summary.concentration_error_integral, "c: adaptive vs {}", b.name);
+        assert!(
+            a.summary.theta_error_integral < b.summary.theta_error_integral,
+            "θ: adaptive vs {}",
+            b.name
+        );
+        assert!(
+            a.summary.concentration_error_integral < b.summary.concentration_error_integral,
+            "c: adaptive vs {}",
+            b.name
+        );
     }
     // The planner produced optimal plans throughout.
-    assert_eq!(a.summary.plans, 24 + 1);
+    // Plans at t = 0, 5, …, 115 s.
+    assert_eq!(a.summary.plans, 24);
     assert_eq!(a.summary.plans_failed, 0);
 }
 
@@ -47,16 +56,52 @@ fn two_runs_give_identical_outputs_with_seeded_noise() {
     let mut s = shortened(30.0);
     s.sensing.noise_std = 0.01;
     s.sensing.dropout = 0.05;
-    for k in [StrategyKind::Adaptive, StrategyKind::RandomCost, StrategyKind::Circular] {
+    for k in [
+        StrategyKind::Adaptive,
+        StrategyKind::RandomCost,
+        StrategyKind::Circular,
+    ] {
         let a = go(&s, k);
         let b = go(&s, k);
-        assert_eq!(a.collected.csv, b.collected.csv, "{} time series differ", a.name);
-        assert_eq!(a.summary.theta_error_integral.to_bits(), b.summary.theta_error_integral.to_bits());
+        assert_eq!(
+            without_wall_time(&a.collected.csv),
+            without_wall_time(&b.collected.csv),
+            "{} time series differ",
+            a.name
+        );
+        assert_eq!(
+            a.summary.theta_error_integral.to_bits(),
+            b.summary.theta_error_integral.to_bits()
+        );
     }
     // A different seed gives a different noisy run.
     let a = go(&s, StrategyKind::Circular);
-    let c = run_one(&s, StrategyKind::Circular, &RunOptions { seed_offset: 1 }, None).unwrap();
+    let c = run_one(
+        &s,
+        StrategyKind::Circular,
+        &RunOptions { seed_offset: 1 },
+        None,
+    )
+    .unwrap();
     assert_ne!(a.collected.csv, c.collected.csv);
+}
+
+/// The CSV without its `plan_seconds` column, the one wall-clock (so not reproducible)
+/// value in it.
+fn without_wall_time(csv: &str) -> String {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let j = header.iter().position(|h| *h == "plan_seconds").unwrap();
+    csv.lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != j)
+                .map(|(_, v)| v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[test]

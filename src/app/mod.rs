@@ -1,10 +1,12 @@
 //! The commands behind the binary, as library functions that return data and write
 //! files; the binary only parses arguments and prints.
+mod bench;
 mod collect;
 mod compare;
 mod error;
 mod simulate;
 
+pub use bench::{bench_compare, bench_sweep, scaled_scenario, BenchRow, Spread};
 pub use collect::Collector;
 pub use compare::{
     build_strategy, compare, run_one, summary_table, write_outputs, StrategyRun, SummaryDoc, FRAME,
