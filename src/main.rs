@@ -74,6 +74,27 @@ enum Command {
         #[arg(long = "no-fly", value_parser = planning::parse_area)]
         no_fly: Vec<(usize, usize)>,
     },
+    /// Scaling sweep: observer step, cost map, plan and closed-loop real-time factor
+    /// against grid size and number of UAVs; optionally the whole `compare`.
+    Bench {
+        /// Interior nodes per side (same 500 m domain, finer h).
+        #[arg(long, value_delimiter = ',', default_value = "9,19,39")]
+        grids: Vec<usize>,
+        #[arg(long, value_delimiter = ',', default_value = "2,4,8")]
+        uavs: Vec<usize>,
+        /// Cost measure (snake_case name of `costmap.measure`).
+        #[arg(long, default_value = "theta_posterior_trace")]
+        measure: String,
+        /// Samples per figure (median, min and max are reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Simulated seconds of closed loop for the real-time factor (0: skip).
+        #[arg(long, default_value_t = 20.0)]
+        closed_loop_seconds: f64,
+        /// Also time the whole `compare` on this scenario (`repeats` runs).
+        #[arg(long)]
+        compare: Option<PathBuf>,
+    },
     /// Run one strategy, same output layout as `compare`.
     Run {
         scenario: PathBuf,
@@ -167,6 +188,30 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 "{}",
                 serde_json::to_string_pretty(&json).unwrap_or_default()
             );
+        }
+        Command::Bench { grids, uavs, measure, repeats, closed_loop_seconds, compare } => {
+            let m: spillsense::costmap::Measure = serde_json::from_value(serde_json::Value::String(measure.clone()))
+                .map_err(|_| app::AppError::Invalid(format!("--measure `{measure}` is not a cost measure")))?;
+            println!("{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10}", "grid", "UAVs", "observer step", "cost map", "plan", "backend", "real-time×");
+            app::bench_sweep(&grids, &uavs, m, repeats, closed_loop_seconds, |r| {
+                let f = |x: &Option<app::Spread>| x.map_or("-".to_string(), |s| s.to_string());
+                println!(
+                    "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10} {}",
+                    format!("{}²", r.nx),
+                    r.uavs,
+                    r.observer_step.to_string(),
+                    f(&r.cost_map),
+                    f(&r.plan),
+                    format!("{:?}", r.plan_backend),
+                    r.real_time_factor.map_or("-".to_string(), |v| format!("{v:.1}")),
+                    r.note
+                );
+            })?;
+            if let Some(path) = compare {
+                let s = Scenario::load(&path)?;
+                let sp = app::bench_compare(&s, repeats)?;
+                println!("whole compare on {}: {sp}", path.display());
+            }
         }
         Command::Run {
             scenario,
