@@ -37,14 +37,23 @@ impl Scenario {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut s = Self::from_toml_str(&text, &path.display().to_string())?;
+        let file = path.display().to_string();
+        let mut s = Self::parse(&text, &file)?;
         s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        s.validate_named(&path.display().to_string())?;
+        s.validate_and_load(&file)?;
         Ok(s)
     }
 
     /// Parse a scenario from TOML text (`file` names it in errors) and validate it.
+    /// Relative file references are resolved against the working directory.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        let mut s = Self::parse(text, file)?;
+        s.validate_and_load(file)?;
+        Ok(s)
+    }
+
+    /// Deserialise without validating.
+    fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let de = toml::Deserializer::parse(text).map_err(|e| ScenarioError::Syntax {
             file: file.into(),
             message: e.to_string(),
@@ -72,13 +81,13 @@ impl Scenario {
                 reason: format!("{msg}{at}"),
             }
         })?;
-        s.validate_named(file)?;
         Ok(s)
     }
 
-    /// The scenario as TOML (every default filled in): what a run embeds in its outputs.
+    /// The scenario as TOML (every default filled in, file references made absolute):
+    /// what a run embeds in its outputs, loadable from any folder.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self)
+        toml::to_string_pretty(&self.with_absolute_paths())
             .unwrap_or_else(|e| format!("# scenario could not be serialised: {e}\n"))
     }
 

@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::costmap::CostMapSettings;
 use crate::estimation::ObserverSettings;
+use crate::geo::GeoSpec;
+use crate::io::mission::MissionSettings;
 use crate::planning::PlannerSettings;
 use crate::process::{Boundary, SourceScaling};
 use crate::sensing::SensorModel;
@@ -37,9 +39,56 @@ pub struct Scenario {
     pub uavs: Vec<UavSpec>,
     #[serde(default)]
     pub strategies: StrategiesSpec,
+    /// Georeferencing: the WGS84 origin of the grid's `(0, 0)`, the grid rotation and
+    /// the UTC time of `t = 0` ([`GeoSpec`]). Needed by NetCDF currents, AIS tracks and
+    /// the geographic outputs (missions, CF files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geo: Option<GeoSpec>,
+    /// Flight parameters of exported missions (`export-mission`).
+    #[serde(default)]
+    pub mission: MissionSpec,
     /// Folder of the scenario file; relative paths inside it are resolved against this.
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// Forcing and tracks read from files at load time, so that [`Scenario::process_model`]
+    /// does not read them again.
+    #[serde(skip)]
+    pub(crate) inputs: super::validate::LoadedInputs,
+}
+
+/// `[mission]`: how the exported QGroundControl missions are flown.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionSpec {
+    /// Altitude above home, m.
+    pub altitude_m: f64,
+    /// Cruise speed, m s⁻¹.
+    pub speed_m_s: f64,
+    /// Waypoint acceptance radius, m.
+    pub acceptance_radius_m: f64,
+}
+
+impl Default for MissionSpec {
+    fn default() -> Self {
+        let d = MissionSettings::default();
+        Self {
+            altitude_m: d.altitude_m,
+            speed_m_s: d.speed_mps,
+            acceptance_radius_m: d.acceptance_radius_m,
+        }
+    }
+}
+
+impl MissionSpec {
+    /// The writer's settings (hold time, firmware and vehicle type at their defaults).
+    pub fn settings(&self) -> MissionSettings {
+        MissionSettings {
+            altitude_m: self.altitude_m,
+            speed_mps: self.speed_m_s,
+            acceptance_radius_m: self.acceptance_radius_m,
+            ..MissionSettings::default()
+        }
+    }
 }
 
 /// §1: `N_x × N_y` interior nodes at spacing `h`; domain `[0, (N_x+1)h] × [0, (N_y+1)h]`.
@@ -82,7 +131,7 @@ fn default_dt() -> f64 {
 }
 
 /// The current field `a(t, p)`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CurrentSpec {
     /// The analytic field (44).
@@ -92,6 +141,19 @@ pub enum CurrentSpec {
     /// A regular grid read from a CSV file with header `t,x,y,u,v` (s, m, m, m s⁻¹,
     /// m s⁻¹), one row per grid point and time, interpolated trilinearly.
     GriddedCsv { file: PathBuf },
+    /// A CF-NetCDF current (`uo`/`vo` or the names and standard names
+    /// [`crate::io::netcdf_reader`] lists), optionally plus `windage` times a 10 m wind
+    /// from `wind_file`, resampled onto the grid over `[t_start, t_end]`. Needs `[geo]`
+    /// with `start_time`, and a build with the `netcdf` feature (the key is accepted
+    /// in every build; without the feature it is an error that says so).
+    Netcdf {
+        file: PathBuf,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        wind_file: Option<PathBuf>,
+        /// Fraction of the wind added to the current (default 0.03).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        windage: Option<f64>,
+    },
 }
 
 /// One leaking ship: its known track and its (unknown to the observer) leak rate.
@@ -105,7 +167,7 @@ pub struct SourceSpec {
     pub track: TrackSpec,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TrackSpec {
     /// (45) times `scale` (`ξ₂ = ½ ξ₁`: scale 0.5).
@@ -117,6 +179,9 @@ pub enum TrackSpec {
         times: Vec<f64>,
         points: Vec<[f64; 2]>,
     },
+    /// The positions of one MMSI in an AIS CSV file ([`crate::io::ais`]), linear in
+    /// time between them and held at the ends. Needs `[geo]` with `start_time`.
+    Ais { file: PathBuf, mmsi: u64 },
 }
 
 /// §4: the sensor model and what can go wrong with a sample.
