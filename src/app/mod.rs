@@ -3,6 +3,9 @@
 mod collect;
 mod compare;
 mod error;
+mod estimates;
+mod export;
+mod geo_example;
 mod simulate;
 
 pub use collect::Collector;
@@ -10,6 +13,12 @@ pub use compare::{
     build_strategy, compare, run_one, summary_table, write_outputs, StrategyRun, SummaryDoc, FRAME,
 };
 pub use error::AppError;
+pub use estimates::{run_geo, write_estimates, EstimateRecorder};
+pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
+pub use geo_example::{
+    generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN,
+    GEO_EXAMPLE_START, GEO_EXAMPLE_TOML,
+};
 pub use simulate::{simulate, SimulateReport};
 
 use std::path::Path;

@@ -1,0 +1,352 @@
+//! `spillsense export-mission RUN_DIR`: the missions of a finished `run`/`compare`
+//! for ground-control software.
+//!
+//! Input: `RUN_DIR/<strategy>/timeseries.csv` (columns `t`, …, `x_i, y_i`, … in grid
+//! metres) and `RUN_DIR/<strategy>/plans.csv` (`t,status,…,plans,note`, `plans` =
+//! `m:n m:n … | m:n …`, the areas of steps `1..N_H` per UAV), and the scenario (from
+//! `RUN_DIR/scenario.toml` in [`export_run_dir`]). The grid frame is the scenario's
+//! `[geo]`: WGS84 azimuthal-equidistant about `origin`, x east and y north rotated by
+//! `rotation_deg` counter-clockwise ([`crate::geo::LocalFrame`]).
+//!
+//! Output per strategy folder:
+//! - `uav<i>.plan` (QGroundControl JSON) and `uav<i>.waypoints` (`QGC WPL 110`) for
+//!   UAV `i = 1, 2, …`: the *executed* waypoint sequence, i.e. at each replan time `t`
+//!   the first planned area, whose centre `Q_mn = (D_xy m, D_xy n)` is commanded for
+//!   `t + D_t`; home is the UAV's position at `t = 0`; altitude, speed and acceptance
+//!   radius from `[mission]`. A strategy without plans (static, circular, lawnmower)
+//!   exports its flown path sampled every `D_t` (repeated points dropped).
+//! - `paths.geojson`: a FeatureCollection of `LineString`s per UAV: the executed
+//!   sequence (`kind = planned`, `sequence = executed`), the flown path from the time
+//!   series (`kind = flown`), and the full horizon of every plan (`kind = planned`,
+//!   `sequence = horizon`, `planned_at = t`). Times (scenario s) are in `times`.
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+
+use super::AppError;
+use crate::io::mission::{
+    paths_geojson, write_qgc_plan, write_qgc_wpl, MissionSettings, PathKind, UavMission, UavPath,
+};
+use crate::report::write_atomic;
+use crate::scenario::Scenario;
+
+/// A timed position in grid metres.
+pub type Timed = (f64, [f64; 2]);
+
+const NEEDS_GEO: &str = "export-mission needs a [geo] section with an origin";
+
+/// What a strategy folder holds, read back.
+#[derive(Clone, Debug, Default)]
+pub struct RunRecord {
+    /// Flown path per UAV, from `timeseries.csv`.
+    pub flown: Vec<Vec<Timed>>,
+    /// Per replan: its time and the planned areas (1-based `(m, n)`) per UAV.
+    pub plans: Vec<(f64, Vec<Vec<(usize, usize)>>)>,
+}
+
+fn bad(path: &Path, line: usize, reason: impl std::fmt::Display) -> AppError {
+    AppError::Invalid(format!("{}: line {line}: {reason}", path.display()))
+}
+
+fn read_text(path: &Path) -> Result<String, AppError> {
+    std::fs::read_to_string(path).map_err(AppError::io(path))
+}
+
+/// Read `timeseries.csv`: the `x_i, y_i` columns per UAV against `t`.
+pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, AppError> {
+    let text = read_text(path)?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    if header.first() != Some(&"t") {
+        return Err(bad(path, 1, "the header does not start with `t`"));
+    }
+    let mut cols = Vec::new();
+    for i in 1.. {
+        let find = |n: String| header.iter().position(|h| *h == n);
+        match (find(format!("x_{i}")), find(format!("y_{i}"))) {
+            (Some(x), Some(y)) => cols.push((x, y)),
+            _ => break,
+        }
+    }
+    if cols.is_empty() {
+        return Err(bad(path, 1, "no `x_1, y_1` columns"));
+    }
+    let mut flown = vec![Vec::new(); cols.len()];
+    for (k, l) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |c: usize| -> Result<f64, AppError> {
+            f.get(c)
+                .and_then(|s| s.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(path, k + 2, format!("column {} is not a number", c + 1)))
+        };
+        let t = num(0)?;
+        for (i, &(cx, cy)) in cols.iter().enumerate() {
+            flown[i].push((t, [num(cx)?, num(cy)?]));
+        }
+    }
+    if flown[0].is_empty() {
+        return Err(AppError::Invalid(format!("{}: no rows", path.display())));
+    }
+    Ok(flown)
+}
+
+/// Read `plans.csv`: per row its time and the areas per UAV (empty for a failed plan).
+pub fn read_plans(path: &Path) -> Result<Vec<(f64, Vec<Vec<(usize, usize)>>)>, AppError> {
+    let text = read_text(path)?;
+    let mut out = Vec::new();
+    for (k, l) in text.lines().enumerate().skip(1) {
+        if l.trim().is_empty() {
+            continue;
+        }
+        // The note (last, quoted) may hold commas; the plans field has none.
+        let f: Vec<&str> = l.splitn(6, ',').collect();
+        if f.len() < 5 {
+            return Err(bad(
+                path,
+                k + 1,
+                "expected t,status,cost_seconds,plan_seconds,plans,note",
+            ));
+        }
+        let t: f64 = f[0]
+            .parse()
+            .map_err(|_| bad(path, k + 1, format!("`{}` is not a time", f[0])))?;
+        let mut per_uav = Vec::new();
+        if !f[4].trim().is_empty() {
+            for uav in f[4].split('|') {
+                let areas = uav
+                    .split_whitespace()
+                    .map(|a| {
+                        a.split_once(':')
+                            .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
+                            .ok_or_else(|| bad(path, k + 1, format!("`{a}` is not an area m:n")))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                per_uav.push(areas);
+            }
+        }
+        out.push((t, per_uav));
+    }
+    Ok(out)
+}
+
+impl RunRecord {
+    /// Read a strategy folder of a run.
+    pub fn read(dir: &Path) -> Result<Self, AppError> {
+        let flown = read_flown(&dir.join("timeseries.csv"))?;
+        let pp = dir.join("plans.csv");
+        let plans = if pp.exists() {
+            read_plans(&pp)?
+        } else {
+            Vec::new()
+        };
+        if let Some((t, p)) = plans
+            .iter()
+            .find(|(_, p)| !p.is_empty() && p.len() != flown.len())
+        {
+            return Err(AppError::Invalid(format!(
+                "{}: the plan at t = {t} has {} UAVs, the time series {}",
+                pp.display(),
+                p.len(),
+                flown.len()
+            )));
+        }
+        Ok(Self { flown, plans })
+    }
+
+    /// Whether any replan produced areas.
+    pub fn has_plans(&self) -> bool {
+        self.plans
+            .iter()
+            .any(|(_, p)| p.iter().any(|a| !a.is_empty()))
+    }
+
+    /// The executed waypoints of UAV `i`: the first area of each plan at `t + D_t`,
+    /// or, without plans, the flown path every `D_t`.
+    pub fn executed(&self, i: usize, d_xy: f64, d_t: f64) -> Vec<Timed> {
+        let centre = |a: (usize, usize)| [d_xy * a.0 as f64, d_xy * a.1 as f64];
+        if self.has_plans() {
+            return self
+                .plans
+                .iter()
+                .filter_map(|(t, p)| p.get(i)?.first().map(|&a| (t + d_t, centre(a))))
+                .collect();
+        }
+        let flown = &self.flown[i];
+        let t_end = flown.last().map_or(0.0, |s| s.0);
+        let mut out: Vec<Timed> = Vec::new();
+        let mut k = 1usize;
+        while k as f64 * d_t <= t_end + 1e-9 {
+            let tk = k as f64 * d_t;
+            // The row nearest to k D_t.
+            let j = flown.partition_point(|s| s.0 < tk);
+            let pick = match (j.checked_sub(1), flown.get(j)) {
+                (Some(a), Some(b)) if (tk - flown[a].0) < (b.0 - tk) => flown[a],
+                (_, Some(b)) => *b,
+                (Some(a), None) => flown[a],
+                (None, None) => break,
+            };
+            let moved = out.last().map_or(true, |l| {
+                (l.1[0] - pick.1[0]).hypot(l.1[1] - pick.1[1]) > 1e-6
+            });
+            if moved {
+                out.push((tk, pick.1));
+            }
+            k += 1;
+        }
+        if out.is_empty() {
+            out.push(flown[0]);
+        }
+        out
+    }
+
+    /// The full horizon of every plan of UAV `i`: `(t_plan, [(t + k D_t, Q_k)])`.
+    pub fn horizons(&self, i: usize, d_xy: f64, d_t: f64) -> Vec<(f64, Vec<Timed>)> {
+        self.plans
+            .iter()
+            .filter_map(|(t, p)| {
+                let a = p.get(i).filter(|a| !a.is_empty())?;
+                Some((
+                    *t,
+                    a.iter()
+                        .enumerate()
+                        .map(|(k, &(m, n))| {
+                            (t + d_t * (k + 1) as f64, [d_xy * m as f64, d_xy * n as f64])
+                        })
+                        .collect(),
+                ))
+            })
+            .collect()
+    }
+}
+
+/// Export one strategy folder `dir` (see the module docs); returns the files written.
+pub(crate) fn export_strategy(
+    dir: &Path,
+    s: &Scenario,
+    settings: &MissionSettings,
+) -> Result<Vec<PathBuf>, AppError> {
+    let geo = s
+        .geo
+        .as_ref()
+        .ok_or_else(|| AppError::Invalid(NEEDS_GEO.into()))?;
+    let frame = geo.frame();
+    let epoch = geo
+        .epoch()
+        .transpose()
+        .map_err(|e| AppError::Invalid(e.to_string()))?;
+    let grid = s.grid();
+    let d_xy = s.costmap.gamma_xy as f64 * s.grid.h;
+    let d_t = s.costmap.dt_plan;
+    let rec = RunRecord::read(dir)?;
+    let n = rec.flown.len();
+    let executed: Vec<Vec<Timed>> = (0..n).map(|i| rec.executed(i, d_xy, d_t)).collect();
+    let horizons: Vec<Vec<(f64, Vec<Timed>)>> =
+        (0..n).map(|i| rec.horizons(i, d_xy, d_t)).collect();
+    // Check every mission before writing any file.
+    let missions: Vec<UavMission> = (0..n)
+        .map(|i| UavMission {
+            home: rec.flown[i][0].1,
+            waypoints: &executed[i],
+        })
+        .collect();
+    for m in &missions {
+        crate::io::mission::qgc_wpl(m, &frame, settings)
+            .map_err(|e| AppError::Invalid(format!("{}: {e}", dir.display())))?;
+    }
+    let mut files = Vec::new();
+    let mission_err = |e: crate::io::mission::MissionError| AppError::Output(e.to_string());
+    for (i, m) in missions.iter().enumerate() {
+        let p = dir.join(format!("uav{}.plan", i + 1));
+        write_qgc_plan(&p, m, &frame, &grid, settings).map_err(mission_err)?;
+        files.push(p);
+        let p = dir.join(format!("uav{}.waypoints", i + 1));
+        write_qgc_wpl(&p, m, &frame, settings).map_err(mission_err)?;
+        files.push(p);
+    }
+    // GeoJSON: executed, flown, then every horizon; extra properties per feature.
+    let mut paths = Vec::new();
+    let mut extra = Vec::new();
+    for i in 0..n {
+        paths.push(UavPath {
+            uav: i + 1,
+            kind: PathKind::Planned,
+            points: &executed[i],
+        });
+        extra.push(json!({ "sequence": "executed" }));
+        paths.push(UavPath {
+            uav: i + 1,
+            kind: PathKind::Flown,
+            points: &rec.flown[i],
+        });
+        extra.push(json!({}));
+    }
+    for (i, hs) in horizons.iter().enumerate() {
+        for (t, h) in hs {
+            paths.push(UavPath {
+                uav: i + 1,
+                kind: PathKind::Planned,
+                points: h,
+            });
+            extra.push(json!({ "sequence": "horizon", "planned_at": t }));
+        }
+    }
+    let mut gj = paths_geojson(&paths, &frame, epoch.as_ref());
+    if let Some(fs) = gj["features"].as_array_mut() {
+        for (f, x) in fs.iter_mut().zip(&extra) {
+            if let (Some(p), Some(x)) = (f["properties"].as_object_mut(), x.as_object()) {
+                p.extend(x.clone());
+            }
+        }
+    }
+    gj["properties"]["strategy"] = json!(dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default());
+    let p = dir.join("paths.geojson");
+    let text = serde_json::to_string(&gj).map_err(|e| AppError::Output(e.to_string()))?;
+    write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
+    files.push(p);
+    Ok(files)
+}
+
+/// Export the missions of every strategy folder of `run_dir` (those holding a
+/// `timeseries.csv`), in name order. Nothing is written unless the scenario has
+/// `[geo]`.
+pub fn export_mission(
+    run_dir: &Path,
+    scenario: &Scenario,
+    settings: &MissionSettings,
+) -> Result<Vec<PathBuf>, AppError> {
+    if scenario.geo.is_none() {
+        return Err(AppError::Invalid(NEEDS_GEO.into()));
+    }
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(run_dir)
+        .map_err(AppError::io(run_dir))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("timeseries.csv").is_file())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        return Err(AppError::Invalid(format!(
+            "{}: no <strategy>/timeseries.csv: not the output folder of `run` or `compare`",
+            run_dir.display()
+        )));
+    }
+    // Read everything first, so a broken folder stops the export before any file.
+    for d in &dirs {
+        RunRecord::read(d)?;
+    }
+    let mut files = Vec::new();
+    for d in &dirs {
+        files.extend(export_strategy(d, scenario, settings)?);
+    }
+    Ok(files)
+}
+
+/// [`export_mission`] with the scenario `RUN_DIR/scenario.toml` the run wrote and its
+/// `[mission]` settings: what `spillsense export-mission RUN_DIR` does.
+pub fn export_run_dir(run_dir: &Path) -> Result<Vec<PathBuf>, AppError> {
+    let s = Scenario::load(&run_dir.join("scenario.toml"))?;
+    export_mission(run_dir, &s, &s.mission.settings())
+}
