@@ -95,6 +95,14 @@ enum Command {
         #[arg(long)]
         compare: Option<PathBuf>,
     },
+    /// Write QGroundControl missions (.plan, QGC WPL 110) and a GeoJSON of planned and
+    /// flown paths for a finished run or compare of a georeferenced scenario.
+    ExportMission {
+        /// The output folder of `run` or `compare` (it holds scenario.toml).
+        run_dir: PathBuf,
+    },
+    /// Generate the georeferenced example (current and wind NetCDF, AIS CSV, scenario).
+    MakeGeoExample { dir: PathBuf },
     /// Run one strategy, same output layout as `compare`.
     Run {
         scenario: PathBuf,
@@ -189,10 +197,24 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 serde_json::to_string_pretty(&json).unwrap_or_default()
             );
         }
-        Command::Bench { grids, uavs, measure, repeats, closed_loop_seconds, compare } => {
-            let m: spillsense::costmap::Measure = serde_json::from_value(serde_json::Value::String(measure.clone()))
-                .map_err(|_| app::AppError::Invalid(format!("--measure `{measure}` is not a cost measure")))?;
-            println!("{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10}", "grid", "UAVs", "observer step", "cost map", "plan", "backend", "real-time×");
+        Command::Bench {
+            grids,
+            uavs,
+            measure,
+            repeats,
+            closed_loop_seconds,
+            compare,
+        } => {
+            let m: spillsense::costmap::Measure = serde_json::from_value(
+                serde_json::Value::String(measure.clone()),
+            )
+            .map_err(|_| {
+                app::AppError::Invalid(format!("--measure `{measure}` is not a cost measure"))
+            })?;
+            println!(
+                "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10}",
+                "grid", "UAVs", "observer step", "cost map", "plan", "backend", "real-time×"
+            );
             app::bench_sweep(&grids, &uavs, m, repeats, closed_loop_seconds, |r| {
                 let f = |x: &Option<app::Spread>| x.map_or("-".to_string(), |s| s.to_string());
                 println!(
@@ -203,7 +225,8 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                     f(&r.cost_map),
                     f(&r.plan),
                     format!("{:?}", r.plan_backend),
-                    r.real_time_factor.map_or("-".to_string(), |v| format!("{v:.1}")),
+                    r.real_time_factor
+                        .map_or("-".to_string(), |v| format!("{v:.1}")),
                     r.note
                 );
             })?;
@@ -213,6 +236,16 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 println!("whole compare on {}: {sp}", path.display());
             }
         }
+        Command::ExportMission { run_dir } => {
+            for f in app::export_run_dir(&run_dir)? {
+                println!("wrote {}", f.display());
+            }
+        }
+        Command::MakeGeoExample { dir } => {
+            for f in app::generate_geo_example(&dir)? {
+                println!("wrote {}", f.display());
+            }
+        }
         Command::Run {
             scenario,
             strategy,
@@ -220,9 +253,18 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
         } => {
             let s = Scenario::load(&scenario)?;
             let k = kinds(&[strategy], &s)?;
-            let runs = app::compare(&s, &out, &k, !cli.quiet)?;
-            print!("{}", app::summary_table(&runs));
-            println!("outputs in {}", out.display());
+            if s.geo.is_some() {
+                // Georeferenced: also CF NetCDF estimates and tracks, and the missions.
+                let files = app::run_geo(&s, k[0], &out, !cli.quiet)?;
+                println!("wrote {} files under {}", files.len(), out.display());
+                if let Ok(text) = std::fs::read_to_string(out.join("summary.json")) {
+                    println!("{text}");
+                }
+            } else {
+                let runs = app::compare(&s, &out, &k, !cli.quiet)?;
+                print!("{}", app::summary_table(&runs));
+                println!("outputs in {}", out.display());
+            }
         }
     }
     Ok(())

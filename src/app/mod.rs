@@ -18,8 +18,8 @@ pub use error::AppError;
 pub use estimates::{run_geo, write_estimates, EstimateRecorder};
 pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
 pub use geo_example::{
-    generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN,
-    GEO_EXAMPLE_START, GEO_EXAMPLE_TOML,
+    generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
+    GEO_EXAMPLE_TOML,
 };
 pub use simulate::{simulate, SimulateReport};
 
