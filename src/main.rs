@@ -40,6 +40,9 @@ enum Command {
         /// Strategies to run (default: the scenario's `strategies.run`).
         #[arg(long, value_delimiter = ',')]
         strategies: Vec<String>,
+        /// Also write every cost map (CSV and a PNG per future step).
+        #[arg(long)]
+        cost_maps: bool,
     },
     /// Plan once on a given cost map and print the plan as JSON.
     Plan {
@@ -111,6 +114,9 @@ enum Command {
         strategy: String,
         #[arg(long)]
         out: PathBuf,
+        /// Also write every cost map (CSV and a PNG per future step).
+        #[arg(long)]
+        cost_maps: bool,
     },
 }
 
@@ -145,8 +151,10 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             scenario,
             out,
             strategies,
+            cost_maps,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let mut s = Scenario::load(&scenario)?;
+            s.strategies.write_cost_maps |= cost_maps;
             let k = kinds(&strategies, &s)?;
             let t = std::time::Instant::now();
             let runs = app::compare(&s, &out, &k, !cli.quiet)?;
@@ -250,8 +258,10 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             scenario,
             strategy,
             out,
+            cost_maps,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let mut s = Scenario::load(&scenario)?;
+            s.strategies.write_cost_maps |= cost_maps;
             let k = kinds(&[strategy], &s)?;
             if s.geo.is_some() {
                 // Georeferenced: also CF NetCDF estimates and tracks, and the missions.

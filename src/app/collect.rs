@@ -14,6 +14,8 @@ pub struct Collector {
     pub c_err: Vec<(f64, f64)>,
     pub snapshots: Vec<Snapshot>,
     pub plan_log: String,
+    /// The raw cost map of every plan, with its time.
+    pub cost_maps: Vec<(f64, crate::costmap::CostMap)>,
 }
 
 pub fn status_name(s: Option<&PlanStatus>) -> String {
@@ -76,6 +78,9 @@ impl Observe for Collector {
     }
 
     fn observe_plan(&mut self, t: f64, ev: &crate::simulation::PlanEvent) {
+        if let Some(c) = &ev.cost {
+            self.cost_maps.push((t, c.clone()));
+        }
         let plans: Vec<String> = ev
             .plans
             .iter()

@@ -168,6 +168,28 @@ pub fn write_outputs(
             write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
             files.push(p);
         }
+        if s.strategies.write_cost_maps && !r.collected.cost_maps.is_empty() {
+            let cdir = dir.join("costmaps");
+            ensure_dir(&cdir)?;
+            let d_xy = s.costmap.gamma_xy as f64 * s.grid.h;
+            for (t, map) in &r.collected.cost_maps {
+                let mut buf = Vec::new();
+                map.write_csv_with_centres(&mut buf, d_xy)
+                    .map_err(|e| AppError::Output(e.to_string()))?;
+                let p = cdir.join(format!("costmap_t{}.csv", fmt_time(*t)));
+                write_atomic(&p, &buf).map_err(AppError::io(&p))?;
+                files.push(p);
+                let pngs = crate::costmap::write_cost_map_pngs(
+                    map,
+                    d_xy,
+                    *t,
+                    &cdir,
+                    &format!("costmap_t{}", fmt_time(*t)),
+                )
+                .map_err(|e| AppError::Output(e.to_string()))?;
+                files.extend(pngs);
+            }
+        }
         // Figs 4–6: |χ₃| with the sensor paths.
         for (fig, snap) in r.collected.snapshots.iter().enumerate() {
             for ext in ["png", "svg"] {

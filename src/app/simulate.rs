@@ -37,14 +37,16 @@ pub fn simulate(s: &Scenario, out: &Path, show_progress: bool) -> Result<Simulat
     let theta = s.theta();
     let p = &s.process;
     let steps = ((p.t_end - p.t_start) / p.dt).round() as usize;
-    // Snapshot times rounded to the step grid, each kept once.
-    let mut wanted: Vec<usize> = p
-        .snapshot_times
-        .iter()
-        .map(|t| ((t - p.t_start) / p.dt).round() as usize)
-        .collect();
+    // Snapshot times rounded to the step grid, each kept once; reported as the step's
+    // exact time `t_start + k dt` snapped to the step (no accumulated round-off).
+    let mut wanted: Vec<usize> = p.snapshot_times.iter().map(|t| ((t - p.t_start) / p.dt).round() as usize).collect();
     wanted.sort_unstable();
     wanted.dedup();
+    let step_time = |k: usize| {
+        let t = p.t_start + k as f64 * p.dt;
+        let snapped = (t / p.dt).round() * p.dt;
+        if (snapped - t).abs() < 1e-9 * p.dt.max(1.0) { snapped } else { t }
+    };
     let pb = progress_bar(steps as u64, "simulate");
     if !show_progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -52,9 +54,9 @@ pub fn simulate(s: &Scenario, out: &Path, show_progress: bool) -> Result<Simulat
     let mut snaps: Vec<(f64, Vec<f64>)> = Vec::new();
     let mut c = vec![0.0; model.n_states()];
     let mut k = 0usize;
-    integrate(&model, &mut c, &theta, p.t_start, p.t_end, p.dt, |t, c| {
+    integrate(&model, &mut c, &theta, p.t_start, p.t_end, p.dt, |_, c| {
         if wanted.binary_search(&k).is_ok() {
-            snaps.push((t, c.to_vec()));
+            snaps.push((step_time(k), c.to_vec()));
         }
         k += 1;
         if k % 100 == 0 {

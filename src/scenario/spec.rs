@@ -234,6 +234,9 @@ pub struct StrategiesSpec {
     pub circular: CircularSpec,
     pub lawnmower: LawnmowerSpec,
     pub random_cost: RandomCostSpec,
+    /// Write every cost map as CSV (`k,m,n,x,y,U`) and one PNG per future step under
+    /// `DIR/<strategy>/costmaps/`.
+    pub write_cost_maps: bool,
 }
 
 impl Default for StrategiesSpec {
@@ -251,6 +254,7 @@ impl Default for StrategiesSpec {
             circular: CircularSpec::default(),
             lawnmower: LawnmowerSpec::default(),
             random_cost: RandomCostSpec::default(),
+            write_cost_maps: false,
         }
     }
 }

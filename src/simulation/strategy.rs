@@ -46,6 +46,8 @@ pub struct PlanEvent {
     pub plans: Vec<Vec<Area>>,
     /// Diagnostic of the cost map (e.g. the range of σ_min).
     pub note: String,
+    /// The raw cost map `U_kmn` the plan was made on.
+    pub cost: Option<crate::costmap::CostMap>,
 }
 
 #[derive(Debug, thiserror::Error)]

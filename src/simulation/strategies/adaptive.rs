@@ -200,6 +200,7 @@ impl Strategy for Adaptive {
         };
         let cost_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
+        let raw = cost.clone();
         let req = PlanRequest::new(cost, starts.clone()).with_previous(previous);
         let outcome = self.planner.plan(&req);
         let plan_seconds = t1.elapsed().as_secs_f64();
@@ -230,6 +231,7 @@ impl Strategy for Adaptive {
             plan_seconds,
             plans: outcome.plans.clone(),
             note,
+            cost: Some(raw),
         })
     }
 }
