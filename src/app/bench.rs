@@ -93,6 +93,7 @@ pub fn scaled_scenario(nx: usize, uavs: usize) -> Scenario {
             let a = i as f64 / uavs as f64 * std::f64::consts::TAU;
             UavSpec {
                 q0: [250.0 + 150.0 * a.cos(), 250.0 + 150.0 * a.sin()],
+                q0_lat_lon: None,
                 r0: [0.0, 0.0],
                 params: None,
             }

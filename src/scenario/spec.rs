@@ -213,8 +213,13 @@ impl Default for SensingSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UavSpec {
-    /// `q_i(0)` in m.
+    /// `q_i(0)` in m (local frame). May be left out when `q0_lat_lon` is given.
+    #[serde(default)]
     pub q0: [f64; 2],
+    /// `q_i(0)` as `[latitude, longitude]` in degrees (WGS84); needs a `[geo]`
+    /// section, and sets `q0` when the scenario is loaded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q0_lat_lon: Option<[f64; 2]>,
     /// `r_i(0)` in m s⁻¹.
     #[serde(default)]
     pub r0: [f64; 2],

@@ -87,6 +87,7 @@ impl Scenario {
 
     /// Validate, and keep the file inputs read on the way (the loaders call this).
     pub(crate) fn validate_and_load(&mut self, file: &str) -> Result<(), ScenarioError> {
+        self.resolve_geographic(file)?;
         let mut fresh = LoadedInputs::default();
         self.validate_inner(file, &mut fresh)?;
         if fresh.flow.is_some() {
@@ -97,6 +98,22 @@ impl Scenario {
             if t.is_some() && i < self.inputs.tracks.len() {
                 self.inputs.tracks[i] = t;
             }
+        }
+        Ok(())
+    }
+
+    /// Positions given as latitude/longitude become local metres through the `[geo]`
+    /// frame (azimuthal equidistant about the origin, exact in 2-D).
+    fn resolve_geographic(&mut self, file: &str) -> Result<(), ScenarioError> {
+        let c = Check { file };
+        for i in 0..self.uavs.len() {
+            let Some([lat, lon]) = self.uavs[i].q0_lat_lon else { continue };
+            let key = format!("uavs[{i}].q0_lat_lon");
+            let geo = self.geo.as_ref().ok_or_else(|| c.fail(&key, "a latitude/longitude needs a [geo] section with an origin"))?;
+            if !((-90.0..=90.0).contains(&lat) && lon.is_finite()) {
+                return Err(c.fail(&key, format!("({lat}, {lon}) is not a latitude in [-90, 90] and a finite longitude")));
+            }
+            self.uavs[i].q0 = geo.frame().to_local(lat, lon);
         }
         Ok(())
     }
