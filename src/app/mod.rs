@@ -4,6 +4,7 @@ mod collect;
 mod compare;
 mod error;
 mod simulate;
+mod sweep;
 
 pub use collect::Collector;
 pub use compare::{
@@ -11,6 +12,11 @@ pub use compare::{
 };
 pub use error::AppError;
 pub use simulate::{simulate, SimulateReport};
+pub use sweep::{
+    markdown_table, measure_name, merge_shards, parse_shard, parse_variants, runs_csv, stat,
+    summarise, sweep, t975, variant_scenario, Stat, SweepOptions, SweepReport, SweepRow,
+    SweepStats, TimingRow, Variant, ALL_MEASURES, BOX_METRICS, METRICS,
+};
 
 use std::path::Path;
 

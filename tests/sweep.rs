@@ -1,0 +1,281 @@
+//! Batch runs (issue #9): shards merge to the unsharded sweep, seed-independent runs
+//! are copied faithfully, the shipped scenario variants load and run.
+use std::path::{Path, PathBuf};
+
+use spillsense::app::{
+    markdown_table, merge_shards, parse_shard, parse_variants, stat, sweep, t975, SweepOptions,
+    Variant,
+};
+use spillsense::costmap::Measure;
+use spillsense::planning::Backend;
+use spillsense::scenario::{Scenario, StrategyKind};
+
+const VARIANTS: [&str; 5] = [
+    "variant_tracks",
+    "variant_current",
+    "variant_three_uavs",
+    "variant_noise",
+    "variant_large_grid",
+];
+
+fn scenario_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.toml"))
+}
+
+fn shortened(mut s: Scenario, t_end: f64) -> Scenario {
+    s.process.t_end = t_end;
+    s.process.snapshot_times = vec![0.0, t_end];
+    if s.uavs.len() <= 2 {
+        s.planner.backend = Backend::Exact;
+    }
+    s.validate().unwrap();
+    s
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap()
+}
+
+#[test]
+fn sharded_sweep_merges_to_the_unsharded_one() {
+    let s = shortened(Scenario::paper(), 20.0);
+    let dir = tempfile::tempdir().unwrap();
+    let base = SweepOptions {
+        seeds: 3,
+        variants: parse_variants("random_cost,circular").unwrap(),
+        out: dir.path().join("all"),
+        ..SweepOptions::default()
+    };
+    let all = sweep(&s, &base).unwrap();
+    assert_eq!(all.rows.len(), 6);
+    let mut shard_dirs = Vec::new();
+    for i in 1..=2 {
+        let out = dir.path().join(format!("shard{i}"));
+        let r = sweep(
+            &s,
+            &SweepOptions {
+                shard: Some((i, 2)),
+                out: out.clone(),
+                ..base.clone()
+            },
+        )
+        .unwrap();
+        assert_eq!(r.rows.len(), 3);
+        assert!(r.stats.is_empty());
+        shard_dirs.push(out);
+    }
+    // Shard order given to the merge does not matter.
+    shard_dirs.reverse();
+    let merged = dir.path().join("merged");
+    let m = merge_shards(&shard_dirs, &merged).unwrap();
+    for f in [
+        "runs.csv",
+        "summary.csv",
+        "summary.json",
+        "scenario.toml",
+        "sweep.json",
+    ] {
+        assert_eq!(
+            read(&merged.join(f)),
+            read(&base.out.join(f)),
+            "{f} of the merged shards differs"
+        );
+    }
+    assert_eq!(m.rows, all.rows);
+    for f in ["box_theta_error_integral.png", "timing.csv"] {
+        assert!(merged.join(f).is_file(), "{f}");
+    }
+    // Random costs differ between seeds; the circle with no noise does not.
+    let rc: Vec<_> = all
+        .rows
+        .iter()
+        .filter(|r| r.strategy == "random_cost")
+        .collect();
+    assert_ne!(rc[0].theta_error_integral, rc[1].theta_error_integral);
+    let st = &all.stats["circular"]["theta_error_integral"];
+    assert_eq!(st.std, 0.0);
+    println!("{}", markdown_table(&all.stats));
+
+    // A missing shard is refused.
+    let e = merge_shards(&shard_dirs[..1], &dir.path().join("bad")).unwrap_err();
+    assert!(e.to_string().contains("missing"), "{e}");
+}
+
+#[test]
+fn copying_seed_independent_runs_changes_nothing() {
+    let s = shortened(Scenario::paper(), 15.0);
+    let dir = tempfile::tempdir().unwrap();
+    let v = vec![
+        Variant::adaptive_with(Measure::LogDet),
+        Variant::strategy(StrategyKind::Static),
+    ];
+    let mut out = Vec::new();
+    for reuse in [true, false] {
+        let o = dir.path().join(format!("reuse_{reuse}"));
+        sweep(
+            &s,
+            &SweepOptions {
+                seeds: 2,
+                variants: v.clone(),
+                out: o.clone(),
+                reuse_seed_independent: reuse,
+                ..SweepOptions::default()
+            },
+        )
+        .unwrap();
+        out.push(read(&o.join("runs.csv")));
+    }
+    assert_eq!(out[0], out[1]);
+    assert!(out[0].starts_with("strategy,seed,theta_error_integral,"));
+    assert!(out[0].contains("\nadaptive:log_det,1,"));
+}
+
+#[test]
+fn jitter_moves_the_uavs_per_seed_and_noise_spreads_the_runs() {
+    let s = shortened(
+        Scenario::load(&scenario_path("variant_noise")).unwrap(),
+        10.0,
+    );
+    let a =
+        spillsense::app::variant_scenario(&s, &Variant::strategy(StrategyKind::Circular), 0, 20.0)
+            .unwrap();
+    let b =
+        spillsense::app::variant_scenario(&s, &Variant::strategy(StrategyKind::Circular), 1, 20.0)
+            .unwrap();
+    assert_ne!(a.uavs[0].q0, b.uavs[0].q0);
+    assert!((a.uavs[0].q0[0] - s.uavs[0].q0[0]).abs() <= 20.0);
+    let dir = tempfile::tempdir().unwrap();
+    let r = sweep(
+        &s,
+        &SweepOptions {
+            seeds: 2,
+            variants: vec![Variant::strategy(StrategyKind::Circular)],
+            out: dir.path().to_path_buf(),
+            jitter_uav_m: 20.0,
+            ..SweepOptions::default()
+        },
+    )
+    .unwrap();
+    assert_ne!(
+        r.rows[0].theta_error_integral,
+        r.rows[1].theta_error_integral
+    );
+    assert!(r.timing.iter().all(|t| t.copied_from_seed.is_none()));
+}
+
+#[test]
+fn every_shipped_variant_loads() {
+    for name in VARIANTS {
+        let s = Scenario::load(&scenario_path(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.name, name);
+    }
+    let three = Scenario::load(&scenario_path("variant_three_uavs")).unwrap();
+    assert_eq!(three.uavs.len(), 3);
+    assert_eq!(three.strategies.circular.centres.len(), 3);
+}
+
+#[test]
+fn every_shipped_variant_runs_a_short_horizon() {
+    for name in VARIANTS {
+        let s = shortened(Scenario::load(&scenario_path(name)).unwrap(), 10.0);
+        let dir = tempfile::tempdir().unwrap();
+        let r = sweep(
+            &s,
+            &SweepOptions {
+                seeds: 1,
+                variants: parse_variants("adaptive,random_cost,static,circular,lawnmower").unwrap(),
+                out: dir.path().to_path_buf(),
+                ..SweepOptions::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(r.rows.len(), 5, "{name}");
+        for row in &r.rows {
+            assert!(
+                row.theta_error_integral.is_finite(),
+                "{name} {}",
+                row.strategy
+            );
+            assert_eq!(row.plans_failed, 0, "{name} {}", row.strategy);
+        }
+    }
+}
+
+#[test]
+fn names_shards_and_intervals_parse_and_compute() {
+    let all = parse_variants("all").unwrap();
+    assert_eq!(all.len(), 11);
+    assert_eq!(
+        Variant::parse("adaptive:theta_posterior_trace").unwrap(),
+        Variant::adaptive_with(Measure::ThetaPosteriorTrace)
+    );
+    assert!(Variant::parse("static:log_det").is_err());
+    assert!(Variant::parse("adaptive:nonsense").is_err());
+    assert_eq!(parse_shard("2/3").unwrap(), (2, 3));
+    for bad in ["0/3", "4/3", "3", "a/b"] {
+        assert!(parse_shard(bad).is_err(), "{bad}");
+    }
+    assert_eq!(t975(19), 2.093);
+    assert!((t975(1000) - 1.962).abs() < 2e-3);
+    let st = stat(&[1.0, 2.0, 3.0, 4.0]);
+    assert!((st.mean - 2.5).abs() < 1e-15);
+    assert!((st.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+    let half = 3.182 * st.std / 2.0;
+    assert!((st.ci95_high - 2.5 - half).abs() < 1e-12);
+}
+
+/// The measurement behind RESULTS.md. Run with
+/// `SWEEP_SCENARIO=scenarios/paper.toml SWEEP_SEEDS=20 SWEEP_OUT=/tmp/sweep_paper
+/// cargo test --release --no-default-features --test sweep -- --ignored --nocapture`.
+/// `SWEEP_VARIANTS` (default `all`), `SWEEP_T_END` and `SWEEP_BACKEND` (`exact`,
+/// `microlp`) override the list, the horizon and the planner.
+#[test]
+#[ignore]
+fn measured_sweep() {
+    let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+    let path = PathBuf::from(env("SWEEP_SCENARIO", "scenarios/paper.toml"));
+    let path = if path.is_absolute() {
+        path
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+    };
+    let mut s = Scenario::load(&path).unwrap();
+    if let Ok(t) = std::env::var("SWEEP_T_END") {
+        s.process.t_end = t.parse().unwrap();
+        s.process.snapshot_times.retain(|x| *x <= s.process.t_end);
+    }
+    match env(
+        "SWEEP_BACKEND",
+        if s.uavs.len() <= 2 {
+            "exact"
+        } else {
+            "microlp"
+        },
+    )
+    .as_str()
+    {
+        "exact" => s.planner.backend = Backend::Exact,
+        "microlp" => s.planner.backend = Backend::Microlp,
+        "highs" => s.planner.backend = Backend::Highs,
+        b => panic!("backend {b}"),
+    }
+    s.validate().unwrap();
+    let opts = SweepOptions {
+        seeds: env("SWEEP_SEEDS", "20").parse().unwrap(),
+        variants: parse_variants(&env("SWEEP_VARIANTS", "all")).unwrap(),
+        out: PathBuf::from(env("SWEEP_OUT", "/tmp/sweep")),
+        show_progress: true,
+        ..SweepOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = sweep(&s, &opts).unwrap();
+    println!(
+        "{} ({} seeds, {:.0} s wall)\n{}",
+        s.name,
+        opts.seeds,
+        t0.elapsed().as_secs_f64(),
+        markdown_table(&r.stats)
+    );
+}
