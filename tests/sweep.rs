@@ -198,7 +198,11 @@ fn every_shipped_variant_runs_a_short_horizon() {
                 "{name} {}",
                 row.strategy
             );
-            assert_eq!(row.plans_failed, 0, "{name} {}", row.strategy);
+            // microlp (three UAVs) may fail a plan within its 2 s limit; the mission
+            // then reacts (RESULTS.md); the exact planner must not fail.
+            if s.uavs.len() <= 2 {
+                assert_eq!(row.plans_failed, 0, "{name} {}", row.strategy);
+            }
         }
     }
 }

@@ -804,8 +804,18 @@ pub fn t975(dof: usize) -> f64 {
 /// Mean, sample standard deviation and t-interval of `xs` (non-empty).
 pub fn stat(xs: &[f64]) -> Stat {
     let n = xs.len();
-    let mean = xs.iter().sum::<f64>() / n as f64;
-    let std = if n > 1 {
+    let (min, max) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    // Identical values (a seed-independent strategy): exactly that value, no spread.
+    let mean = if min == max {
+        min
+    } else {
+        xs.iter().sum::<f64>() / n as f64
+    };
+    let std = if n > 1 && min < max {
         (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
     } else {
         0.0
@@ -823,8 +833,8 @@ pub fn stat(xs: &[f64]) -> Stat {
         t_quantile: t,
         ci95_low: mean - half,
         ci95_high: mean + half,
-        min: xs.iter().copied().fold(f64::INFINITY, f64::min),
-        max: xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        min,
+        max,
     }
 }
 
@@ -895,6 +905,9 @@ pub fn markdown_table(stats: &SweepStats) -> String {
 
 // ---- box plots -----------------------------------------------------------------------
 
+/// One horizontal box per strategy: quartiles, whiskers at the 1.5 IQR fences
+/// (plotters' `Quartiles`).
+
 fn box_plot(scenario: &str, metric: &str, rows: &[SweepRow], path: &Path) -> Result<(), String> {
     let mut by: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for r in rows {
@@ -931,6 +944,10 @@ fn box_plot(scenario: &str, metric: &str, rows: &[SweepRow], path: &Path) -> Res
             .configure_mesh()
             .x_desc(metric)
             .y_labels(labels.len().max(1))
+            .y_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(l) | SegmentValue::Exact(l) => l.to_string(),
+                SegmentValue::Last => String::new(),
+            })
             .light_line_style(WHITE)
             .draw()
             .map_err(|e| e.to_string())?;
