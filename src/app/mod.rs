@@ -8,6 +8,7 @@ mod estimates;
 mod export;
 mod geo_example;
 mod simulate;
+mod sweep;
 
 pub use bench::{bench_compare, bench_sweep, scaled_scenario, BenchRow, Spread};
 pub use collect::Collector;
@@ -22,6 +23,11 @@ pub use geo_example::{
     GEO_EXAMPLE_TOML,
 };
 pub use simulate::{simulate, SimulateReport};
+pub use sweep::{
+    markdown_table, measure_name, merge_shards, parse_shard, parse_variants, runs_csv, stat,
+    summarise, sweep, t975, variant_scenario, Stat, SweepOptions, SweepReport, SweepRow,
+    SweepStats, TimingRow, Variant, ALL_MEASURES, BOX_METRICS, METRICS,
+};
 
 use std::path::Path;
 
