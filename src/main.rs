@@ -106,6 +106,33 @@ enum Command {
     },
     /// Generate the georeferenced example (current and wind NetCDF, AIS CSV, scenario).
     MakeGeoExample { dir: PathBuf },
+    /// Batch runs: every strategy (or measure variant) over N seeds, in parallel, with
+    /// runs.csv, summary.csv/json (mean, sd, 95 % interval) and box plots.
+    Sweep {
+        scenario: PathBuf,
+        #[arg(long)]
+        seeds: usize,
+        /// `all`, or a list like `adaptive:log_det,adaptive:sensitivity,random_cost,static`
+        /// (default: the scenario's `strategies.run`).
+        #[arg(long)]
+        strategies: Option<String>,
+        /// Run only slice I of N of the sorted (strategy, seed) list, e.g. `2/8`.
+        #[arg(long, value_parser = |s: &str| app::parse_shard(s).map_err(|e| e.to_string()))]
+        shard: Option<(usize, usize)>,
+        /// Perturb each UAV's start by up to this many metres per seed.
+        #[arg(long, default_value_t = 0.0)]
+        jitter_uav_m: f64,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Merge the outputs of sharded sweeps into one, identical to an unsharded sweep.
+    SweepMerge {
+        /// The shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run one strategy, same output layout as `compare`.
     Run {
         scenario: PathBuf,
@@ -253,6 +280,37 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             for f in app::generate_geo_example(&dir)? {
                 println!("wrote {}", f.display());
             }
+        }
+        Command::Sweep {
+            scenario,
+            seeds,
+            strategies,
+            shard,
+            jitter_uav_m,
+            out,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let variants = match strategies {
+                Some(list) => app::parse_variants(&list)?,
+                None => Vec::new(),
+            };
+            let opts = app::SweepOptions {
+                seeds,
+                variants,
+                shard,
+                out: out.clone(),
+                show_progress: !cli.quiet,
+                jitter_uav_m,
+                ..Default::default()
+            };
+            let r = app::sweep(&s, &opts)?;
+            print!("{}", app::markdown_table(&r.stats));
+            println!("{} runs; outputs in {}", r.rows.len(), out.display());
+        }
+        Command::SweepMerge { dirs, out } => {
+            let r = app::merge_shards(&dirs, &out)?;
+            print!("{}", app::markdown_table(&r.stats));
+            println!("{} runs merged into {}", r.rows.len(), out.display());
         }
         Command::Run {
             scenario,

@@ -39,13 +39,21 @@ pub fn simulate(s: &Scenario, out: &Path, show_progress: bool) -> Result<Simulat
     let steps = ((p.t_end - p.t_start) / p.dt).round() as usize;
     // Snapshot times rounded to the step grid, each kept once; reported as the step's
     // exact time `t_start + k dt` snapped to the step (no accumulated round-off).
-    let mut wanted: Vec<usize> = p.snapshot_times.iter().map(|t| ((t - p.t_start) / p.dt).round() as usize).collect();
+    let mut wanted: Vec<usize> = p
+        .snapshot_times
+        .iter()
+        .map(|t| ((t - p.t_start) / p.dt).round() as usize)
+        .collect();
     wanted.sort_unstable();
     wanted.dedup();
     let step_time = |k: usize| {
         let t = p.t_start + k as f64 * p.dt;
         let snapped = (t / p.dt).round() * p.dt;
-        if (snapped - t).abs() < 1e-9 * p.dt.max(1.0) { snapped } else { t }
+        if (snapped - t).abs() < 1e-9 * p.dt.max(1.0) {
+            snapped
+        } else {
+            t
+        }
     };
     let pb = progress_bar(steps as u64, "simulate");
     if !show_progress {

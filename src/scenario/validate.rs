@@ -107,11 +107,21 @@ impl Scenario {
     fn resolve_geographic(&mut self, file: &str) -> Result<(), ScenarioError> {
         let c = Check { file };
         for i in 0..self.uavs.len() {
-            let Some([lat, lon]) = self.uavs[i].q0_lat_lon else { continue };
+            let Some([lat, lon]) = self.uavs[i].q0_lat_lon else {
+                continue;
+            };
             let key = format!("uavs[{i}].q0_lat_lon");
-            let geo = self.geo.as_ref().ok_or_else(|| c.fail(&key, "a latitude/longitude needs a [geo] section with an origin"))?;
+            let geo = self.geo.as_ref().ok_or_else(|| {
+                c.fail(
+                    &key,
+                    "a latitude/longitude needs a [geo] section with an origin",
+                )
+            })?;
             if !((-90.0..=90.0).contains(&lat) && lon.is_finite()) {
-                return Err(c.fail(&key, format!("({lat}, {lon}) is not a latitude in [-90, 90] and a finite longitude")));
+                return Err(c.fail(
+                    &key,
+                    format!("({lat}, {lon}) is not a latitude in [-90, 90] and a finite longitude"),
+                ));
             }
             self.uavs[i].q0 = geo.frame().to_local(lat, lon);
         }
