@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 /// Write `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_name(path);
+    let tmp = temp_path(path);
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -24,7 +24,7 @@ pub fn render_atomic<E: std::fmt::Display>(
     path: &Path,
     render: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), String> {
-    let tmp = temp_name(path);
+    let tmp = temp_path(path);
     match render(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display())),
         Err(e) => {
@@ -34,12 +34,18 @@ pub fn render_atomic<E: std::fmt::Display>(
     }
 }
 
-fn temp_name(path: &Path) -> PathBuf {
+static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// A fresh temporary path next to `path`, keeping its extension:
+/// `.<stem>.partial-<pid>-<n>.<ext>` in the same folder (same file system, so the final
+/// rename is atomic; the counter keeps parallel writers apart).
+pub fn temp_path(path: &Path) -> PathBuf {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
     let ext = path
         .extension()
         .and_then(|s| s.to_str())
         .map(|e| format!(".{e}"))
         .unwrap_or_default();
-    path.with_file_name(format!(".{stem}.partial-{}{ext}", std::process::id()))
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    path.with_file_name(format!(".{stem}.partial-{}-{n}{ext}", std::process::id()))
 }

@@ -3,4 +3,4 @@ mod atomic;
 pub mod heatmap;
 pub mod lines;
 
-pub use atomic::{render_atomic, write_atomic};
+pub use atomic::{render_atomic, temp_path, write_atomic};
