@@ -228,7 +228,6 @@ mod netcdf_workflow {
                     "snapshot_times = [0.0, 100.0, 300.0]",
                     "snapshot_times = [20.0]",
                 ),
-                ("backend = \"highs\"", "backend = \"exact\""),
             ],
         )
         .unwrap();

@@ -288,9 +288,13 @@ pub fn write_outputs(
             files.push(p);
         }
     }
+    let frame = match &s.geo {
+        Some(g) => format!("{FRAME}; {}", g.frame().frame_description()),
+        None => FRAME.to_string(),
+    };
     let doc = SummaryDoc {
         scenario: &s.name,
-        frame: FRAME,
+        frame: &frame,
         strategies: runs.iter().map(|r| (r.name.clone(), &r.summary)).collect(),
         scenario_toml: toml,
     };

@@ -142,7 +142,7 @@ prior_theta_variance = 1.0
 measure = "theta_posterior_trace"
 
 [planner]
-backend = "highs"    # without the `highs` feature microlp answers; "exact" is fastest for 2 UAVs
+backend = "exact"    # fastest for 2 UAVs, same optimum as the MILP (see scenarios/paper.toml); "highs" for N > 2
 time_limit_s = 2.0
 mip_rel_gap = 1e-6
 hover = false
