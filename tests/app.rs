@@ -112,3 +112,65 @@ fn run_writes_summary_series_figures_and_cost_maps() {
     .unwrap();
     assert_eq!(json["plans"].as_array().unwrap().len(), 2);
 }
+
+#[test]
+fn geographic_inputs_become_local_metres_and_outputs_carry_lat_lon() {
+    use spillsense::geo::LocalFrame;
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml"))
+            .unwrap();
+    let frame = LocalFrame::new(60.6, 4.3, 0.0);
+    // Points given in lat/lon, computed from known local positions with the frame.
+    let (la, lo) = frame.to_geodetic([25.0, 25.0]);
+    let (sa, so) = frame.to_geodetic([150.0, 300.0]);
+    let (ta, to) = frame.to_geodetic([450.0, 300.0]);
+    let text =
+        text.replace(
+            "q0 = [25.0, 25.0]    # m",
+            &format!("q0_lat_lon = [{la}, {lo}]"),
+        )
+        .replace(
+            "positions = [[150.0, 300.0], [450.0, 300.0]]",
+            &format!("positions_lat_lon = [[{sa}, {so}], [{ta}, {to}]]"),
+        ) + "\n[geo]\norigin = [60.6, 4.3]\n";
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("geo_paper.toml");
+    std::fs::write(&p, &text).unwrap();
+    let mut s = Scenario::load(&p).unwrap();
+    // Round trip through the geodesic frame: millimetres at most (the frame's own tests
+    // show nanometres; 1 mm catches any axis or sign error).
+    let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-3 && (a[1] - b[1]).abs() < 1e-3;
+    assert!(close(s.uavs[0].q0, [25.0, 25.0]), "{:?}", s.uavs[0].q0);
+    assert!(close(s.strategies.fixed.positions[1], [450.0, 300.0]));
+    // Without a [geo] section a latitude is an error that names the key.
+    let bad = text.replace("[geo]\norigin = [60.6, 4.3]\n", "");
+    std::fs::write(&p, &bad).unwrap();
+    let e = Scenario::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("uavs[0].q0_lat_lon") && e.contains("[geo]"),
+        "{e}"
+    );
+    // The time series of a geo run carries lat/lon per UAV, consistent with x, y.
+    s.process.t_end = 3.0;
+    s.process.snapshot_times.clear();
+    let r = app::run_one(&s, StrategyKind::Circular, &Default::default(), None).unwrap();
+    let mut lines = r.collected.csv.lines();
+    let h: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (ix, ilat) = (
+        h.iter().position(|c| *c == "x_1").unwrap(),
+        h.iter().position(|c| *c == "lat_1").unwrap(),
+    );
+    let last: Vec<f64> = lines
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap_or(f64::NAN))
+        .collect();
+    let back = frame.to_local(last[ilat], last[ilat + 1]);
+    // x, y are written with 3 decimals and lat/lon with 8 (≈ 1 mm): agree to 5 mm.
+    assert!(
+        (back[0] - last[ix]).abs() < 5e-3 && (back[1] - last[ix + 1]).abs() < 5e-3,
+        "{back:?} vs {:?}",
+        &last[ix..ix + 2]
+    );
+}

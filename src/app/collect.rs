@@ -16,6 +16,18 @@ pub struct Collector {
     pub plan_log: String,
     /// The raw cost map of every plan, with its time.
     pub cost_maps: Vec<(f64, crate::costmap::CostMap)>,
+    /// With a geographic frame the time series also carries `lat_i, lon_i` per UAV.
+    pub frame: Option<crate::geo::LocalFrame>,
+}
+
+impl Collector {
+    /// A collector for scenario `s` (geographic columns when it has a `[geo]` frame).
+    pub fn for_scenario(s: &crate::scenario::Scenario) -> Self {
+        Self {
+            frame: s.geo.as_ref().map(|g| g.frame()),
+            ..Self::default()
+        }
+    }
 }
 
 pub fn status_name(s: Option<&PlanStatus>) -> String {
@@ -42,6 +54,9 @@ impl Observe for Collector {
         h.push_str(",theta_error_norm,chi3_norm,c_error_norm");
         for i in 1..=info.n_uavs {
             let _ = write!(h, ",x_{i},y_{i},x_ref_{i},y_ref_{i}");
+            if self.frame.is_some() {
+                let _ = write!(h, ",lat_{i},lon_{i}");
+            }
         }
         h.push_str(",planner_status,plan_seconds,limit_hit\n");
         self.csv = h;
@@ -65,6 +80,10 @@ impl Observe for Collector {
         );
         for (p, q) in r.positions.iter().zip(r.references) {
             let _ = write!(self.csv, ",{:.3},{:.3},{:.3},{:.3}", p[0], p[1], q[0], q[1]);
+            if let Some(f) = &self.frame {
+                let (lat, lon) = f.to_geodetic(*p);
+                let _ = write!(self.csv, ",{lat:.8},{lon:.8}");
+            }
         }
         let _ = writeln!(
             self.csv,

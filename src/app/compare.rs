@@ -78,7 +78,7 @@ pub fn run_one(
     bar: Option<indicatif::ProgressBar>,
 ) -> Result<StrategyRun, AppError> {
     let mut strategy = build_strategy(s, kind, opts.seed_offset)?;
-    let mut col = Collector::default();
+    let mut col = Collector::for_scenario(s);
     let summary = match bar {
         Some(bar) => {
             let mut prog = ProgressObserver { bar: bar.clone() };

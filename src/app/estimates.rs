@@ -169,7 +169,7 @@ pub fn run_geo(
 ) -> Result<Vec<PathBuf>, AppError> {
     super::ensure_dir(out)?;
     let mut strategy = build_strategy(s, kind, 0)?;
-    let mut col = Collector::default();
+    let mut col = Collector::for_scenario(s);
     let mut rec = EstimateRecorder::new(s.costmap.dt_plan);
     let bar = progress_bar(s.process.t_end.max(0.0) as u64, kind.name());
     if !show_progress {

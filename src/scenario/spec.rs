@@ -307,13 +307,19 @@ impl StrategyKind {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StaticSpec {
+    /// Sensor positions, m (local frame).
     pub positions: Vec<[f64; 2]>,
+    /// The same as `[latitude, longitude]` (degrees, WGS84; needs `[geo]`); when given,
+    /// they replace `positions` at load time.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub positions_lat_lon: Vec<[f64; 2]>,
 }
 
 impl Default for StaticSpec {
     fn default() -> Self {
         Self {
             positions: vec![[150.0, 300.0], [450.0, 300.0]],
+            positions_lat_lon: Vec::new(),
         }
     }
 }
@@ -330,7 +336,12 @@ pub enum Turn {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CircularSpec {
+    /// Circle centres, m (local frame), one per UAV.
     pub centres: Vec<[f64; 2]>,
+    /// The same as `[latitude, longitude]` (degrees, WGS84; needs `[geo]`); when given,
+    /// they replace `centres` at load time.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub centres_lat_lon: Vec<[f64; 2]>,
     /// m.
     pub radius: f64,
     /// s.
@@ -344,6 +355,7 @@ impl Default for CircularSpec {
     fn default() -> Self {
         Self {
             centres: vec![[150.0, 300.0], [450.0, 300.0]],
+            centres_lat_lon: Vec::new(),
             radius: 50.0,
             period: 100.0,
             direction: Turn::CounterClockwise,

@@ -125,6 +125,45 @@ impl Scenario {
             }
             self.uavs[i].q0 = geo.frame().to_local(lat, lon);
         }
+        let lists = [
+            (
+                "strategies.static.positions_lat_lon",
+                self.strategies.fixed.positions_lat_lon.clone(),
+            ),
+            (
+                "strategies.circular.centres_lat_lon",
+                self.strategies.circular.centres_lat_lon.clone(),
+            ),
+        ];
+        for (which, (key, list)) in lists.into_iter().enumerate() {
+            if list.is_empty() {
+                continue;
+            }
+            let geo = self.geo.as_ref().ok_or_else(|| {
+                c.fail(
+                    key,
+                    "latitudes/longitudes need a [geo] section with an origin",
+                )
+            })?;
+            let frame = geo.frame();
+            let mut local = Vec::with_capacity(list.len());
+            for (j, [lat, lon]) in list.into_iter().enumerate() {
+                if !((-90.0..=90.0).contains(&lat) && lon.is_finite()) {
+                    return Err(c.fail(
+                        format!("{key}[{j}]"),
+                        format!(
+                            "({lat}, {lon}) is not a latitude in [-90, 90] and a finite longitude"
+                        ),
+                    ));
+                }
+                local.push(frame.to_local(lat, lon));
+            }
+            if which == 0 {
+                self.strategies.fixed.positions = local;
+            } else {
+                self.strategies.circular.centres = local;
+            }
+        }
         Ok(())
     }
 
