@@ -174,3 +174,27 @@ fn geographic_inputs_become_local_metres_and_outputs_carry_lat_lon() {
         &last[ix..ix + 2]
     );
 }
+
+#[test]
+fn a_fixed_source_may_be_given_in_lat_lon() {
+    use spillsense::geo::LocalFrame;
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml"))
+            .unwrap();
+    let (lat, lon) = LocalFrame::new(60.6, 4.3, 0.0).to_geodetic([200.0, 150.0]);
+    let text = text.replace(
+        "track = { kind = \"paper\", scale = 0.5 }",
+        &format!("track = {{ kind = \"fixed\", position = [{lat}, {lon}], lat_lon = true }}"),
+    ) + "\n[geo]\norigin = [60.6, 4.3]\n";
+    let s = Scenario::from_toml_str(&text, "geo.toml").unwrap();
+    match &s.sources[1].track {
+        spillsense::scenario::TrackSpec::Fixed { position, lat_lon } => {
+            assert!(!lat_lon);
+            assert!(
+                (position[0] - 200.0).abs() < 1e-3 && (position[1] - 150.0).abs() < 1e-3,
+                "{position:?}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -172,12 +172,20 @@ pub struct SourceSpec {
 pub enum TrackSpec {
     /// (45) times `scale` (`ξ₂ = ½ ξ₁`: scale 0.5).
     Paper { scale: f64 },
-    /// A fixed position (m).
-    Fixed { position: [f64; 2] },
-    /// Timed positions (s, m), linear between them, held at the ends.
+    /// A fixed position (m; or `[latitude, longitude]` in degrees when `lat_lon =
+    /// true`, which needs `[geo]` and becomes local metres at load time).
+    Fixed {
+        position: [f64; 2],
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        lat_lon: bool,
+    },
+    /// Timed positions (s, m), linear between them, held at the ends (`lat_lon = true`:
+    /// points as `[latitude, longitude]`, as for `Fixed`).
     Waypoints {
         times: Vec<f64>,
         points: Vec<[f64; 2]>,
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        lat_lon: bool,
     },
     /// The positions of one MMSI in an AIS CSV file ([`crate::io::ais`]), linear in
     /// time between them and held at the ends. Needs `[geo]` with `start_time`.

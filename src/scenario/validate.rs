@@ -125,6 +125,51 @@ impl Scenario {
             }
             self.uavs[i].q0 = geo.frame().to_local(lat, lon);
         }
+        for i in 0..self.sources.len() {
+            let key = format!("sources[{i}].track");
+            let needs = matches!(
+                self.sources[i].track,
+                TrackSpec::Fixed { lat_lon: true, .. } | TrackSpec::Waypoints { lat_lon: true, .. }
+            );
+            if !needs {
+                continue;
+            }
+            let geo = self.geo.as_ref().ok_or_else(|| {
+                c.fail(
+                    &key,
+                    "`lat_lon = true` needs a [geo] section with an origin",
+                )
+            })?;
+            let frame = geo.frame();
+            let conv = |j: usize, p: [f64; 2]| -> Result<[f64; 2], ScenarioError> {
+                if (-90.0..=90.0).contains(&p[0]) && p[1].is_finite() {
+                    Ok(frame.to_local(p[0], p[1]))
+                } else {
+                    Err(c.fail(
+                        format!("{key}[{j}]"),
+                        format!(
+                            "({}, {}) is not a latitude in [-90, 90] and a finite longitude",
+                            p[0], p[1]
+                        ),
+                    ))
+                }
+            };
+            match &mut self.sources[i].track {
+                TrackSpec::Fixed { position, lat_lon } => {
+                    *position = conv(0, *position)?;
+                    *lat_lon = false;
+                }
+                TrackSpec::Waypoints {
+                    points, lat_lon, ..
+                } => {
+                    for (j, p) in points.iter_mut().enumerate() {
+                        *p = conv(j, *p)?;
+                    }
+                    *lat_lon = false;
+                }
+                _ => {}
+            }
+        }
         let lists = [
             (
                 "strategies.static.positions_lat_lon",
@@ -282,7 +327,7 @@ impl Scenario {
             let key = format!("sources[{i}].track");
             match &s.track {
                 TrackSpec::Paper { scale } => c.positive(&format!("{key}.scale"), *scale)?,
-                TrackSpec::Fixed { position } => {
+                TrackSpec::Fixed { position, .. } => {
                     c.finite(&format!("{key}.position"), position[0])?;
                     c.finite(&format!("{key}.position"), position[1])?;
                 }
@@ -293,7 +338,7 @@ impl Scenario {
                         fresh.tracks[i] = Some((self.track_key(i), Arc::new(t)));
                     }
                 }
-                TrackSpec::Waypoints { times, points } => {
+                TrackSpec::Waypoints { times, points, .. } => {
                     if times.is_empty() || times.len() != points.len() {
                         return Err(c.fail(&key, format!("needs as many times as points and at least one ({} times, {} points)", times.len(), points.len())));
                     }
@@ -595,10 +640,10 @@ impl Scenario {
 fn build_track(t: &TrackSpec) -> Arc<dyn SourceTrack> {
     match t {
         TrackSpec::Paper { scale } => Arc::new(PaperTrack { scale: *scale }),
-        TrackSpec::Fixed { position } => Arc::new(FixedSource {
+        TrackSpec::Fixed { position, .. } => Arc::new(FixedSource {
             position: *position,
         }),
-        TrackSpec::Waypoints { times, points } => Arc::new(WaypointTrack {
+        TrackSpec::Waypoints { times, points, .. } => Arc::new(WaypointTrack {
             times: times.clone(),
             points: points.clone(),
         }),
