@@ -227,6 +227,20 @@ pub fn write_outputs(
     }
     // Fig. 2: parameter errors θ_i − θ̂_i; Fig. 3: ‖χ₃‖ and ‖c − ĉ‖.
     let n_theta = s.sources.len();
+    // One series per strategy, in the strategies' order and colours.
+    fn per_run<'a>(
+        runs: &'a [StrategyRun],
+        pick: impl Fn(&'a StrategyRun) -> &'a [(f64, f64)],
+    ) -> Vec<Series<'a>> {
+        runs.iter()
+            .enumerate()
+            .map(|(j, r)| Series {
+                label: r.name.clone(),
+                points: pick(r),
+                color: PALETTE[j % PALETTE.len()],
+            })
+            .collect()
+    }
     let fig2 = LineChart {
         title: format!("{}: parameter identification errors (Fig. 2)", s.name),
         x_label: "t (s)".into(),
@@ -234,15 +248,7 @@ pub fn write_outputs(
             .map(|i| Panel {
                 y_label: format!("θ{} − θ̂{} (g/s)", i + 1, i + 1),
                 log_y: false,
-                series: runs
-                    .iter()
-                    .enumerate()
-                    .map(|(j, r)| Series {
-                        label: r.name.clone(),
-                        points: &r.collected.theta_err[i],
-                        color: PALETTE[j % PALETTE.len()],
-                    })
-                    .collect(),
+                series: per_run(runs, |r| &r.collected.theta_err[i]),
             })
             .collect(),
     };
@@ -253,28 +259,12 @@ pub fn write_outputs(
             Panel {
                 y_label: "‖χ₃‖₂".into(),
                 log_y: true,
-                series: runs
-                    .iter()
-                    .enumerate()
-                    .map(|(j, r)| Series {
-                        label: r.name.clone(),
-                        points: &r.collected.chi3,
-                        color: PALETTE[j % PALETTE.len()],
-                    })
-                    .collect(),
+                series: per_run(runs, |r| &r.collected.chi3),
             },
             Panel {
                 y_label: "‖c − ĉ‖₂".into(),
                 log_y: true,
-                series: runs
-                    .iter()
-                    .enumerate()
-                    .map(|(j, r)| Series {
-                        label: r.name.clone(),
-                        points: &r.collected.c_err,
-                        color: PALETTE[j % PALETTE.len()],
-                    })
-                    .collect(),
+                series: per_run(runs, |r| &r.collected.c_err),
             },
         ],
     };
