@@ -246,7 +246,7 @@ pub fn write_outputs(
         x_label: "t (s)".into(),
         panels: (0..n_theta)
             .map(|i| Panel {
-                y_label: format!("θ{} − θ̂{} (g/s)", i + 1, i + 1),
+                y_label: format!("θ{} − estimate (g/s)", i + 1),
                 log_y: false,
                 series: per_run(runs, |r| &r.collected.theta_err[i]),
             })
