@@ -6,7 +6,25 @@
 //! - [`sensing`]: `y = C(q) c` (7)–(9);
 //! - [`costmap`]: the cost `U_kmn` (35)–(41);
 //! - [`planning`]: the receding-horizon MILP (42);
-//! - [`vehicle`]: UAV dynamics (11)–(12) and the tracking controller (15).
+//! - [`estimation`]: the adaptive observer (18)–(24) with the Riccati gain (33)–(34);
+//! - [`vehicle`]: UAV dynamics (11)–(12) and the tracking controller (15);
+//! - [`simulation`]: the closed loop of Section IV and its strategies.
+//!
+//! Around it: [`scenario`] (TOML files, validated), [`report`] (atomic files, figures),
+//! [`geo`] and [`io`] (geodesic frame, CF-NetCDF, AIS, missions) and [`app`] (the
+//! commands of the `spillsense` binary as library functions).
+//!
+//! ```
+//! use spillsense::app::run_one;
+//! use spillsense::planning::Backend;
+//! use spillsense::scenario::{Scenario, StrategyKind};
+//!
+//! let mut s = Scenario::paper();
+//! s.process.t_end = 5.0; // a short run
+//! s.planner.backend = Backend::Exact;
+//! let run = run_one(&s, StrategyKind::Adaptive, &Default::default(), None).unwrap();
+//! assert!(run.summary.theta_error_integral > 0.0);
+//! ```
 pub mod app;
 pub mod costmap;
 pub mod estimation;
