@@ -180,13 +180,7 @@ pub fn run(
             .sum::<f64>()
             .sqrt();
         let chi = (0..c.len())
-            .map(|i| {
-                let z = c[i]
-                    - (0..theta.len())
-                        .map(|j| obs.psi[(i, j)] * theta[j])
-                        .sum::<f64>();
-                (z - obs.z_hat[i]).powi(2)
-            })
+            .map(|i| chi3(obs, c, &theta, i).powi(2))
             .sum::<f64>()
             .sqrt();
         (te, ce, chi)
@@ -236,14 +230,7 @@ pub fn run(
         }
         if snap_steps.contains(&k) {
             let chi3_abs: Vec<f64> = (0..c.len())
-                .map(|i| {
-                    (c[i]
-                        - (0..theta.len())
-                            .map(|j| obs.psi[(i, j)] * theta[j])
-                            .sum::<f64>()
-                        - obs.z_hat[i])
-                        .abs()
-                })
+                .map(|i| chi3(obs, c, &theta, i).abs())
                 .collect();
             let snap = Snapshot {
                 t,
@@ -397,4 +384,14 @@ pub fn run(
         o.observe_final(&summary);
     }
     Ok(summary)
+}
+
+/// `χ₃` at state `i` (27): `z_i − ẑ_i` with `z = c − Ψ θ` for the true `θ`.
+fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
+    let psi_theta: f64 = theta
+        .iter()
+        .enumerate()
+        .map(|(j, th)| obs.psi[(i, j)] * th)
+        .sum();
+    c[i] - psi_theta - obs.z_hat[i]
 }
