@@ -7,7 +7,7 @@ use std::sync::Arc;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use spillsense::costmap::{
-    cost_map, extended_a, extended_gramians, propagate, write_cost_map_pngs, CostMapError,
+    cost_map, extended_a, extended_gramians, propagate, write_cost_map_pngs, CostMap, CostMapError,
     CostMapInput, CostMapSettings, CostMapStatus, GramianReference, Measure, Transition,
 };
 use spillsense::grid::Grid;
@@ -17,7 +17,7 @@ use spillsense::process::{
 use spillsense::scenario::Scenario;
 use spillsense::sensing::{MeasurementMatrix, SensorModel};
 
-const ALL: [Measure; 7] = [
+const ALL: [Measure; 8] = [
     Measure::InverseSigmaMin,
     Measure::InverseSigmaMinPrior,
     Measure::LogDet,
@@ -25,6 +25,7 @@ const ALL: [Measure; 7] = [
     Measure::ThetaBlockMinEig,
     Measure::ThetaPosteriorTrace,
     Measure::Sensitivity,
+    Measure::ThetaTraceLogDet,
 ];
 
 fn small_model(
@@ -527,6 +528,60 @@ fn well_posed_measures_rank_areas_the_same_at_two_quadrature_steps() {
             _ => assert!(rho > 0.99, "{measure:?}: ρ = {rho}"),
         }
     }
+}
+
+#[test]
+fn blend_is_the_weighted_sum_of_the_normalised_trace_and_log_det_maps() {
+    let s = Scenario::paper();
+    let model = s.process_model();
+    let grid = s.grid();
+    let t = 100.0;
+    let samples = circle_samples(&grid, &CENTRES, t - 40.0, t, 0.5);
+    let map_of = |measure, blend_weight| {
+        let settings = CostMapSettings {
+            measure,
+            blend_weight,
+            ..Default::default()
+        };
+        let mut input = CostMapInput::new(&model, t);
+        input.samples = &samples;
+        cost_map(&settings, &input).unwrap().map
+    };
+    // The two parts, each computed by its own measure and normalised by hand.
+    let norm = |m: &CostMap| {
+        let v = m.values();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(hi > lo, "a flat part would make the blend meaningless");
+        v.iter().map(|x| (x - lo) / (hi - lo)).collect::<Vec<_>>()
+    };
+    let tr = norm(&map_of(Measure::ThetaPosteriorTrace, 0.5));
+    let ld = norm(&map_of(Measure::LogDet, 0.5));
+    for beta in [0.0, 0.3, 1.0] {
+        let b = map_of(Measure::ThetaTraceLogDet, beta);
+        // Same factorisations in the same order; 1e-12 allows the different summation
+        // order of the normalisation on values in [0, 1].
+        for (i, &u) in b.values().iter().enumerate() {
+            let want = (1.0 - beta) * tr[i] + beta * ld[i];
+            assert!(
+                (u - want).abs() < 1e-12,
+                "β = {beta}, entry {i}: {u} vs {want}"
+            );
+        }
+    }
+    // The two parts disagree somewhere, or the blend would be a renaming.
+    let worst = tr
+        .iter()
+        .zip(&ld)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst > 0.1, "trace and log det maps agree to {worst}");
+    // β outside [0, 1] is refused by validation, naming the field.
+    let bad = CostMapSettings {
+        blend_weight: 1.5,
+        ..Default::default()
+    };
+    assert_eq!(bad.validate(&grid).unwrap_err().0, "blend_weight");
 }
 
 // ---------------------------------------------------------------- statuses, errors, output

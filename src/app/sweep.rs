@@ -43,7 +43,7 @@ pub struct Variant {
 }
 
 /// Every cost measure, in the order of the `Measure` enum.
-pub const ALL_MEASURES: [Measure; 7] = [
+pub const ALL_MEASURES: [Measure; 8] = [
     Measure::InverseSigmaMin,
     Measure::InverseSigmaMinPrior,
     Measure::LogDet,
@@ -51,6 +51,7 @@ pub const ALL_MEASURES: [Measure; 7] = [
     Measure::ThetaBlockMinEig,
     Measure::ThetaPosteriorTrace,
     Measure::Sensitivity,
+    Measure::ThetaTraceLogDet,
 ];
 
 /// The snake-case name of a measure, as in scenario files.

@@ -173,9 +173,30 @@ fn prior_information(
     Ok(pi)
 }
 
+/// `(1 − β)·Û_a + β·Û_b` with each map normalised to `[0, 1]` over all `(k, m, n)`.
+fn blend(a: &CostMap, b: &CostMap, beta: f64) -> CostMap {
+    let (na, nb) = (a.normalized(), b.normalized());
+    let mut out = na.clone();
+    for k in 1..=a.steps {
+        for n in 1..=a.ny {
+            for m in 1..=a.nx {
+                out.set(
+                    k,
+                    m,
+                    n,
+                    (1.0 - beta) * na.get(k, m, n) + beta * nb.get(k, m, n),
+                );
+            }
+        }
+    }
+    out
+}
+
 /// Per-area results.
 struct AreaResult {
     values: Vec<f64>,
+    /// The `LogDet` values of the blend, one per step; empty otherwise.
+    second: Vec<f64>,
     spectra: Vec<Spectrum>,
 }
 
@@ -194,6 +215,7 @@ pub fn cost_map(
             | Measure::LogDet
             | Measure::TraceInverse
             | Measure::ThetaPosteriorTrace
+            | Measure::ThetaTraceLogDet
     );
     let prior = if needs_prior {
         prior_information(settings, input)?
@@ -228,6 +250,7 @@ pub fn cost_map(
                 let area = plan.area(a);
                 let mut res = AreaResult {
                     values: Vec::with_capacity(plan.steps),
+                    second: Vec::new(),
                     spectra: Vec::new(),
                 };
                 if measure == Measure::Sensitivity {
@@ -265,6 +288,13 @@ pub fn cost_map(
                     match (measure, spec) {
                         (Measure::Sensitivity, _) => {}
                         (Measure::InverseSigmaMin, Some(s)) => res.values.push(1.0 / s.sigma_min),
+                        (Measure::ThetaTraceLogDet, _) => {
+                            let (tr, ld) = mw
+                                .theta_trace_and_log_det(w, prior.as_ref())
+                                .map_err(fail)?;
+                            res.values.push(tr);
+                            res.second.push(ld);
+                        }
                         _ => res
                             .values
                             .push(mw.value(measure, w, prior.as_ref()).map_err(fail)?),
@@ -278,6 +308,7 @@ pub fn cost_map(
 
     let (nax, nay) = plan.na;
     let mut map = CostMap::new(plan.steps, nax, nay);
+    let mut second = CostMap::new(plan.steps, nax, nay);
     let mut spectra = Vec::new();
     for (a, r) in results.into_iter().enumerate() {
         let r = r?;
@@ -285,7 +316,13 @@ pub fn cost_map(
         for (k, &u) in r.values.iter().enumerate() {
             map.set(k + 1, m, nn, u);
         }
+        for (k, &u) in r.second.iter().enumerate() {
+            second.set(k + 1, m, nn, u);
+        }
         spectra.extend(r.spectra);
+    }
+    if measure == Measure::ThetaTraceLogDet {
+        map = blend(&map, &second, settings.blend_weight);
     }
     let non_finite = map.values().iter().filter(|v| !v.is_finite()).count();
     let range =

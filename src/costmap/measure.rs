@@ -12,6 +12,13 @@
 //! | `ThetaBlockMinEig`     | `−λ_min(W̃_θθ)`                        | `N_θ × N_θ` eigenvalues  |
 //! | `ThetaPosteriorTrace`  | `tr (M⁻¹)_θθ = ‖L_θθ⁻¹‖²_F`           | Cholesky                 |
 //! | `Sensitivity`          | `−Σ_rows ‖C(Q_mn) Ψ‖²`                 | no Gramian (approximator)|
+//! | `ThetaTraceLogDet`     | `(1−β) Û_θ + β Û_logdet`              | one Cholesky, two maps   |
+//!
+//! `ThetaTraceLogDet` blends `ThetaPosteriorTrace` (what the observer will learn about
+//! `θ`) with `LogDet` (what it will learn about the whole `(c, θ)`): each of the two maps
+//! is first normalised to `[0, 1]` over all `(k, m, n)` (the `Û`, as
+//! [`crate::costmap::CostMap::normalized`]), so that `β = blend_weight` is
+//! dimensionless. Both terms come from the same factor `L`.
 //!
 //! `(M⁻¹)_θθ` is the inverse of the Schur complement `M_θθ − M_θc M_cc⁻¹ M_cθ`, which
 //! equals `L_θθ L_θθᵀ` for the trailing `N_θ × N_θ` block of the Cholesky factor, so one
@@ -109,7 +116,30 @@ impl MeasureWorkspace {
         .map_err(|e| format!("Cholesky of W̃ + Π failed: {e:?}"))
     }
 
-    /// `U` for every measure except `Sensitivity` (which needs no Gramian). `Err` is a
+    /// `(tr (M⁻¹)_θθ, −log det M)` for `M = w + prior`, from one Cholesky factor.
+    pub fn theta_trace_and_log_det(
+        &mut self,
+        w: MatRef<'_, f64>,
+        prior: MatRef<'_, f64>,
+    ) -> Result<(f64, f64), String> {
+        let dim = w.nrows();
+        let p = self.n_theta;
+        self.load(w, prior);
+        self.cholesky()?;
+        let log_det = -2.0 * (0..dim).map(|i| self.m[(i, i)].ln()).sum::<f64>();
+        let l = self.m.submatrix(dim - p, dim - p, p, p);
+        let li = &mut self.small;
+        invert_lower_triangular(li.as_mut(), l, Par::Seq);
+        let mut s = 0.0;
+        for j in 0..p {
+            for i in j..p {
+                s += li[(i, j)] * li[(i, j)];
+            }
+        }
+        Ok((s, log_det))
+    }
+
+    /// `U` for every measure except `Sensitivity` and the blend (which needs no Gramian). `Err` is a
     /// numerical failure, described.
     pub fn value(
         &mut self,
@@ -152,19 +182,9 @@ impl MeasureWorkspace {
                 let g = w.submatrix(dim - p, dim - p, p, p);
                 Ok(-min_eig_small(g)?)
             }
-            Measure::ThetaPosteriorTrace => {
-                self.load(w, prior);
-                self.cholesky()?;
-                let l = self.m.submatrix(dim - p, dim - p, p, p);
-                let li = &mut self.small;
-                invert_lower_triangular(li.as_mut(), l, Par::Seq);
-                let mut s = 0.0;
-                for j in 0..p {
-                    for i in j..p {
-                        s += li[(i, j)] * li[(i, j)];
-                    }
-                }
-                Ok(s)
+            Measure::ThetaPosteriorTrace => Ok(self.theta_trace_and_log_det(w, prior)?.0),
+            Measure::ThetaTraceLogDet => {
+                unreachable!("the blend gives two values; call theta_trace_and_log_det")
             }
             Measure::Sensitivity => {
                 unreachable!(
@@ -255,6 +275,10 @@ mod tests {
         assert!(close(u(&mut ws, Measure::TraceInverse), tr));
         let trt: f64 = (dim - p..dim).map(|i| inv[(i, i)]).sum();
         assert!(close(u(&mut ws, Measure::ThetaPosteriorTrace), trt));
+        let (trt2, ld2) = ws
+            .theta_trace_and_log_det(w.as_ref(), prior.as_ref())
+            .unwrap();
+        assert!(close(trt2, trt) && close(ld2, -logdet));
         assert!(close(
             u(&mut ws, Measure::InverseSigmaMinPrior),
             1.0 / eig[0]

@@ -24,6 +24,9 @@ pub enum Measure {
     ThetaPosteriorTrace,
     /// Sensitivity energy: `U = −‖C(Q_mn) Ψ‖²`, measure where `c` is most sensitive to `θ`.
     Sensitivity,
+    /// `(1 − β)·Û(ThetaPosteriorTrace) + β·Û(LogDet)`, each map normalised to `[0, 1]`
+    /// first, `β = blend_weight` (issue #9).
+    ThetaTraceLogDet,
 }
 
 /// Which time the future part of (39) is referred to.
@@ -55,6 +58,9 @@ pub struct CostMapSettings {
     /// Prior variance of each leak rate in the prior information `Π = blkdiag(P₃⁻¹,
     /// I/σ_θ²)`, (g s⁻¹)².
     pub prior_theta_variance: f64,
+    /// `β` of [`Measure::ThetaTraceLogDet`], dimensionless in `[0, 1]` (0 is
+    /// `ThetaPosteriorTrace`, 1 is `LogDet`); unused by the other measures.
+    pub blend_weight: f64,
 }
 
 impl Default for CostMapSettings {
@@ -68,6 +74,7 @@ impl Default for CostMapSettings {
             quadrature_dt: 0.5,
             reference: GramianReference::PastStart,
             prior_theta_variance: 1.0,
+            blend_weight: 0.5,
         }
     }
 }
@@ -97,6 +104,12 @@ impl CostMapSettings {
             return Err((
                 "t_past".into(),
                 format!("must be non-negative, got {}", self.t_past),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.blend_weight) {
+            return Err((
+                "blend_weight".into(),
+                format!("must lie in [0, 1], got {}", self.blend_weight),
             ));
         }
         if self.steps == 0 {
