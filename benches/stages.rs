@@ -69,6 +69,7 @@ fn stages(c: &mut Criterion) {
 
     let past = circle_samples(&s, 60.0, 100.0, s.costmap.quadrature_dt);
     for measure in [
+        Measure::ThetaTraceLogDet,
         Measure::ThetaPosteriorTrace,
         Measure::InverseSigmaMin,
         Measure::LogDet,
@@ -91,7 +92,7 @@ fn stages(c: &mut Criterion) {
     }
 
     let mut settings = s.costmap.clone();
-    settings.measure = Measure::ThetaPosteriorTrace;
+    settings.measure = Measure::ThetaTraceLogDet;
     let mut input = CostMapInput::new(&model, 100.0);
     input.samples = &past;
     let map = cost_map(&settings, &input).unwrap().map;

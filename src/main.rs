@@ -86,7 +86,7 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_value = "2,4,8")]
         uavs: Vec<usize>,
         /// Cost measure (snake_case name of `costmap.measure`).
-        #[arg(long, default_value = "theta_posterior_trace")]
+        #[arg(long, default_value = "theta_trace_log_det")]
         measure: String,
         /// Samples per figure (median, min and max are reported).
         #[arg(long, default_value_t = 5)]

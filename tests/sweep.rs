@@ -210,7 +210,7 @@ fn every_shipped_variant_runs_a_short_horizon() {
 #[test]
 fn names_shards_and_intervals_parse_and_compute() {
     let all = parse_variants("all").unwrap();
-    assert_eq!(all.len(), 11);
+    assert_eq!(all.len(), 12, "8 measures and 4 baselines");
     assert_eq!(
         Variant::parse("adaptive:theta_posterior_trace").unwrap(),
         Variant::adaptive_with(Measure::ThetaPosteriorTrace)

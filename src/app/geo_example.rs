@@ -139,7 +139,8 @@ t_past = 40.0
 quadrature_dt = 0.5
 reference = "past_start"
 prior_theta_variance = 1.0
-measure = "theta_posterior_trace"
+measure = "theta_trace_log_det"
+blend_weight = 0.5
 
 [planner]
 backend = "exact"    # fastest for 2 UAVs, same optimum as the MILP (see scenarios/paper.toml); "highs" for N > 2

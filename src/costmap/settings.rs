@@ -66,7 +66,7 @@ pub struct CostMapSettings {
 impl Default for CostMapSettings {
     fn default() -> Self {
         Self {
-            measure: Measure::ThetaPosteriorTrace,
+            measure: Measure::ThetaTraceLogDet,
             gamma_xy: 1,
             dt_plan: 5.0,
             steps: 8,
