@@ -74,6 +74,7 @@ fn sharded_sweep_merges_to_the_unsharded_one() {
         "runs.csv",
         "summary.csv",
         "summary.json",
+        "summary.md",
         "scenario.toml",
         "sweep.json",
     ] {

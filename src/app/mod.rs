@@ -9,6 +9,7 @@ mod export;
 mod geo_example;
 mod simulate;
 mod sweep;
+mod sweep_summary;
 
 pub use bench::{bench_compare, bench_sweep, scaled_scenario, BenchRow, Spread};
 pub use collect::Collector;
@@ -24,10 +25,11 @@ pub use geo_example::{
 };
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{
-    markdown_table, measure_name, merge_shards, parse_shard, parse_variants, runs_csv, stat,
-    summarise, sweep, t975, variant_scenario, Stat, SweepOptions, SweepReport, SweepRow,
-    SweepStats, TimingRow, Variant, ALL_MEASURES, BOX_METRICS, METRICS,
+    measure_name, merge_shards, parse_shard, parse_variants, runs_csv, stat, summarise, sweep,
+    t975, variant_scenario, Stat, SweepOptions, SweepReport, SweepRow, SweepStats, TimingRow,
+    Variant, ALL_MEASURES, BOX_METRICS, METRICS,
 };
+pub use sweep_summary::{markdown_table, versus, Verdict, CONTROL};
 
 use std::path::Path;
 

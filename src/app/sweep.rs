@@ -26,6 +26,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::sweep_summary::markdown_table;
 use super::{build_strategy, ensure_dir, AppError};
 use crate::costmap::Measure;
 use crate::report::{render_atomic, write_atomic};
@@ -584,6 +585,7 @@ fn write_all(
     if meta.shard.is_none() {
         stats = summarise(&rows);
         put("summary.csv", &summary_csv(&stats))?;
+        put("summary.md", &markdown_table(&stats))?;
         #[derive(Serialize)]
         struct Doc<'a> {
             scenario: &'a str,
@@ -868,37 +870,6 @@ fn summary_csv(stats: &SweepStats) -> String {
                     s.n, s.mean, s.std, s.t_quantile, s.ci95_low, s.ci95_high, s.min, s.max
                 ));
             }
-        }
-    }
-    t
-}
-
-/// The per-strategy mean ± half-interval of the two headline integrals as a Markdown
-/// table (RESULTS.md).
-pub fn markdown_table(stats: &SweepStats) -> String {
-    let mut t = String::from(
-        "| strategy | n | ∫‖θ−θ̂‖dt mean | 95 % CI | ∫‖c−ĉ‖dt mean | 95 % CI |\n|---|---:|---:|---:|---:|---:|\n",
-    );
-    let ci = |s: &Stat| {
-        if s.n > 1 {
-            format!("[{:.4}, {:.4}]", s.ci95_low, s.ci95_high)
-        } else {
-            "–".into()
-        }
-    };
-    for (k, ms) in stats {
-        if let (Some(a), Some(b)) = (
-            ms.get("theta_error_integral"),
-            ms.get("concentration_error_integral"),
-        ) {
-            t.push_str(&format!(
-                "| {k} | {} | {:.4} | {} | {:.4} | {} |\n",
-                a.n,
-                a.mean,
-                ci(a),
-                b.mean,
-                ci(b)
-            ));
         }
     }
     t
