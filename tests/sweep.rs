@@ -51,6 +51,7 @@ fn sharded_sweep_merges_to_the_unsharded_one() {
     let all = sweep(&s, &base).unwrap();
     assert_eq!(all.rows.len(), 6);
     let mut shard_dirs = Vec::new();
+    let (mut shard_rows, mut runs) = (Vec::new(), 0);
     for i in 1..=2 {
         let out = dir.path().join(format!("shard{i}"));
         let r = sweep(
@@ -62,10 +63,19 @@ fn sharded_sweep_merges_to_the_unsharded_one() {
             },
         )
         .unwrap();
-        assert_eq!(r.rows.len(), 3);
         assert!(r.stats.is_empty());
+        shard_rows.push(r.rows.len());
+        runs += r
+            .timing
+            .iter()
+            .filter(|t| t.copied_from_seed.is_none())
+            .count();
         shard_dirs.push(out);
     }
+    // Four runs (the noise-free circle once, random costs at 3 seeds) dealt round-robin:
+    // shard 1 runs the circle and random seed 1 and holds the circle's 3 copied rows.
+    assert_eq!(shard_rows, [4, 2]);
+    assert_eq!(runs, 4, "no run is repeated across shards");
     // Shard order given to the merge does not matter.
     shard_dirs.reverse();
     let merged = dir.path().join("merged");

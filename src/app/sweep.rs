@@ -13,8 +13,10 @@
 //! `s_x` (divisor `n − 1`) and the 95 % interval of the mean from Student's
 //! t-distribution, `x̄ ± t₀.₉₇₅(n − 1) s_x / √n`.
 //!
-//! Shards: pair `j` of the list sorted by (strategy label, seed) belongs to shard
-//! `(j mod N) + 1`; [`merge_shards`] joins the shards' `runs.csv` into exactly the
+//! Shards: run `j` of the list of runs sorted by (strategy label, seed) belongs to shard
+//! `(j mod N) + 1`, where a seed-independent strategy (no noise, no dropout, no jitter,
+//! not `random_cost`) is one run whose row is copied to all its seeds, so no shard
+//! repeats another's run; [`merge_shards`] joins the shards' `runs.csv` into exactly the
 //! `runs.csv` of the unsharded sweep. Wall-clock times go to `timing.csv`, not
 //! `runs.csv`, so `runs.csv` depends only on the scenario and the seeds.
 use std::collections::{BTreeMap, BTreeSet};
@@ -397,15 +399,13 @@ pub fn sweep(s: &Scenario, opts: &SweepOptions) -> Result<SweepReport, AppError>
         Some((i, n)) => return Err(AppError::Invalid(format!("shard {i}/{n}"))),
         None => (1, 1),
     };
-    let pairs: Vec<(usize, u64)> = (0..variants.len())
+    let all_pairs: Vec<(usize, u64)> = (0..variants.len())
         .flat_map(|v| (0..opts.seeds as u64).map(move |seed| (v, seed)))
-        .enumerate()
-        .filter(|(j, _)| j % shard_n == shard_i - 1)
-        .map(|(_, p)| p)
         .collect();
-    // The runs to do: every pair, except that a seed-independent variant runs once.
+    // The runs to do: every pair, except that a seed-independent variant runs once (at
+    // its first seed) and its other pairs copy that run.
     let mut first_of: BTreeMap<usize, u64> = BTreeMap::new();
-    let jobs: Vec<(usize, u64)> = pairs
+    let all_jobs: Vec<(usize, u64)> = all_pairs
         .iter()
         .copied()
         .filter(|&(v, seed)| {
@@ -420,6 +420,20 @@ pub fn sweep(s: &Scenario, opts: &SweepOptions) -> Result<SweepReport, AppError>
                 }
             }
         })
+        .collect();
+    // Shard i of N takes every N-th run (from the (i−1)-th on) and the pairs those runs
+    // give, so no run is repeated across shards.
+    let jobs: Vec<(usize, u64)> = all_jobs
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| j % shard_n == shard_i - 1)
+        .map(|(_, p)| *p)
+        .collect();
+    let source = |&(v, seed): &(usize, u64)| first_of.get(&v).map_or((v, seed), |&f| (v, f));
+    let pairs: Vec<(usize, u64)> = all_pairs
+        .iter()
+        .copied()
+        .filter(|p| jobs.binary_search(&source(p)).is_ok())
         .collect();
     ensure_dir(&opts.out)?;
     let bar = super::progress_bar(jobs.len() as u64, "sweep");
