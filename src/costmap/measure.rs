@@ -139,8 +139,9 @@ impl MeasureWorkspace {
         Ok((s, log_det))
     }
 
-    /// `U` for every measure except `Sensitivity` and the blend (which needs no Gramian). `Err` is a
-    /// numerical failure, described.
+    /// `U` for every measure except `Sensitivity` (which needs no Gramian) and the blend
+    /// (two values, from [`Self::theta_trace_and_log_det`]). `Err` is a numerical
+    /// failure, described.
     pub fn value(
         &mut self,
         measure: Measure,
@@ -161,11 +162,7 @@ impl MeasureWorkspace {
                     Err(format!("λ_min(W̃ + Π) = {lmin:e} is not positive"))
                 }
             }
-            Measure::LogDet => {
-                self.load(w, prior);
-                self.cholesky()?;
-                Ok(-2.0 * (0..dim).map(|i| self.m[(i, i)].ln()).sum::<f64>())
-            }
+            Measure::LogDet => Ok(self.theta_trace_and_log_det(w, prior)?.1),
             Measure::TraceInverse => {
                 self.load(w, prior);
                 self.cholesky()?;
