@@ -17,16 +17,8 @@ use spillsense::process::{
 use spillsense::scenario::Scenario;
 use spillsense::sensing::{MeasurementMatrix, SensorModel};
 
-const ALL: [Measure; 8] = [
-    Measure::InverseSigmaMin,
-    Measure::InverseSigmaMinPrior,
-    Measure::LogDet,
-    Measure::TraceInverse,
-    Measure::ThetaBlockMinEig,
-    Measure::ThetaPosteriorTrace,
-    Measure::Sensitivity,
-    Measure::ThetaTraceLogDet,
-];
+/// Every measure, as the sweep lists them.
+const ALL: [Measure; 8] = spillsense::app::ALL_MEASURES;
 
 fn small_model(
     nx: usize,
