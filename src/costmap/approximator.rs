@@ -173,25 +173,6 @@ fn prior_information(
     Ok(pi)
 }
 
-/// `(1 − β)·Û_a + β·Û_b` with each map normalised to `[0, 1]` over all `(k, m, n)`.
-fn blend(a: &CostMap, b: &CostMap, beta: f64) -> CostMap {
-    let (na, nb) = (a.normalized(), b.normalized());
-    let mut out = na.clone();
-    for k in 1..=a.steps {
-        for n in 1..=a.ny {
-            for m in 1..=a.nx {
-                out.set(
-                    k,
-                    m,
-                    n,
-                    (1.0 - beta) * na.get(k, m, n) + beta * nb.get(k, m, n),
-                );
-            }
-        }
-    }
-    out
-}
-
 /// Per-area results.
 struct AreaResult {
     values: Vec<f64>,
@@ -322,7 +303,7 @@ pub fn cost_map(
         spectra.extend(r.spectra);
     }
     if measure == Measure::ThetaTraceLogDet {
-        map = blend(&map, &second, settings.blend_weight);
+        map = map.blend(&second, settings.blend_weight);
     }
     let non_finite = map.values().iter().filter(|v| !v.is_finite()).count();
     let range =

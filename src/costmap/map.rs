@@ -106,6 +106,24 @@ impl CostMap {
         CostMap { values, ..*self }
     }
 
+    /// `(1 − β)·Û_self + β·Û_other`, each map [`normalized`](Self::normalized) first,
+    /// so that `β` is dimensionless (the blend measure of issue #9).
+    #[track_caller]
+    pub fn blend(&self, other: &CostMap, beta: f64) -> CostMap {
+        assert!(
+            (self.steps, self.nx, self.ny) == (other.steps, other.nx, other.ny),
+            "cost maps of different shapes cannot be blended"
+        );
+        let (a, b) = (self.normalized(), other.normalized());
+        let values = a
+            .values
+            .iter()
+            .zip(&b.values)
+            .map(|(x, y)| (1.0 - beta) * x + beta * y)
+            .collect();
+        CostMap { values, ..*self }
+    }
+
     /// Write as CSV `k,m,n,U` (the planner's input format). `x, y` columns are added by
     /// [`CostMap::write_csv_with_centres`].
     pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
