@@ -52,8 +52,12 @@ enum Command {
         /// The area `M,N` each UAV holds now; one per UAV.
         #[arg(long = "start", required = true, value_parser = planning::parse_area)]
         starts: Vec<(usize, usize)>,
-        /// highs | microlp | exact
-        #[arg(long, default_value = "highs")]
+        /// The area `M,N` each UAV held before its start (step −1, for anti-winding
+        /// across replans); one per UAV in `--start` order, or none.
+        #[arg(long = "previous", value_parser = planning::parse_area)]
+        previous: Vec<(usize, usize)>,
+        /// fleet | highs | microlp | exact
+        #[arg(long, default_value = "fleet")]
         backend: String,
         /// Solver time limit, s.
         #[arg(long, default_value_t = PlannerSettings::default().time_limit_s)]
@@ -195,6 +199,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
         Command::Plan {
             cost,
             starts,
+            previous,
             backend,
             time_limit,
             gap,
@@ -206,12 +211,13 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
         } => {
             let mut settings = PlannerSettings::default();
             settings.backend = match backend.as_str() {
+                "fleet" => Backend::Fleet,
                 "highs" => Backend::Highs,
                 "microlp" => Backend::Microlp,
                 "exact" => Backend::Exact,
                 other => {
                     return Err(app::AppError::Invalid(format!(
-                        "--backend `{other}`: expected highs, microlp or exact"
+                        "--backend `{other}`: expected fleet, highs, microlp or exact"
                     )))
                 }
             };
@@ -225,7 +231,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             }
             settings.separation = separation;
             settings.no_fly = no_fly;
-            let json = planning::run_plan_cli(&cost, &starts, &settings)
+            let json = planning::run_plan_cli(&cost, &starts, &previous, &settings)
                 .map_err(|e| app::AppError::Invalid(e.to_string()))?;
             println!(
                 "{}",

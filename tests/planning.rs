@@ -5,8 +5,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use spillsense::costmap::{Area, CostMap};
 use spillsense::planning::{
-    check_plan, linf, plan_cost, run_plan_cli, Backend, ExactPlanner, MilpPlanner, PlanOutcome,
-    PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings, RecedingPlanner, Violation,
+    check_plan, linf, plan_cost, run_plan_cli, Backend, ExactPlanner, FleetPlanner, MilpPlanner,
+    PlanOutcome, PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings, RecedingPlanner,
+    Violation,
 };
 
 /// Objective tolerance on the `[0, 1]`-normalised map: the MILP stops at relative gap
@@ -371,6 +372,7 @@ fn invalid_input_is_a_status_not_a_panic() {
         for mut p in [
             Box::new(ExactPlanner::new(settings.clone())) as Box<dyn Planner>,
             Box::new(MilpPlanner::new(settings.clone())),
+            Box::new(FleetPlanner::new(settings.clone())),
         ] {
             assert!(
                 matches!(p.plan(req).status, PlanStatus::Invalid(_)),
@@ -625,15 +627,68 @@ fn cli_function_writes_plans_as_json() {
         backend: Backend::Exact,
         ..PlannerSettings::default()
     };
-    let v = run_plan_cli(&path, &[(1, 1), (2, 2)], &settings).unwrap();
+    let v = run_plan_cli(&path, &[(1, 1), (2, 2)], &[], &settings).unwrap();
     assert_eq!(v["status"], "optimal");
     assert_eq!(v["source"], "solver");
     let plans = v["plans"].as_array().unwrap();
     assert_eq!(plans.len(), 2);
     assert_eq!(plans[0].as_array().unwrap().len(), 4);
     assert_eq!(plans[0][0].as_array().unwrap().len(), 2);
-    assert!(v["objective"].as_f64().is_some());
-    assert!(run_plan_cli(&dir.path().join("missing.csv"), &[(1, 1)], &settings).is_err());
+    // `objective` is J of (42) on the map as given; the normalised one is kept apart.
+    let cost =
+        CostMap::read_csv(std::io::BufReader::new(std::fs::File::open(&path).unwrap())).unwrap();
+    let areas: Vec<Vec<Area>> = plans
+        .iter()
+        .map(|p| {
+            p.as_array()
+                .unwrap()
+                .iter()
+                .map(|a| {
+                    (
+                        a[0].as_u64().unwrap() as usize,
+                        a[1].as_u64().unwrap() as usize,
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let raw = plan_cost(&cost, &areas);
+    assert!((v["objective"].as_f64().unwrap() - raw).abs() <= 1e-9 * raw.abs());
+    let norm = plan_cost(&cost.normalized(), &areas);
+    assert!((v["normalized_objective"].as_f64().unwrap() - norm).abs() <= 1e-12);
+    assert!(run_plan_cli(&dir.path().join("missing.csv"), &[(1, 1)], &[], &settings).is_err());
+    // Requests that cannot be planned are errors, not statuses.
+    let outside = run_plan_cli(&path, &[(9, 9)], &[], &settings).unwrap_err();
+    assert!(
+        outside.to_string().contains("outside the 6×6 grid"),
+        "{outside}"
+    );
+    let shared = run_plan_cli(&path, &[(1, 1), (1, 1)], &[], &settings).unwrap_err();
+    assert!(
+        shared
+            .to_string()
+            .contains("UAVs 0 and 1 both start in area (1, 1)"),
+        "{shared}"
+    );
+    assert!(run_plan_cli(&path, &[(1, 1), (4, 4)], &[(1, 2)], &settings).is_err());
+    // --previous carries anti-winding across the replan: step 1 keeps 2 from it.
+    let fleet = PlannerSettings::default();
+    let v = run_plan_cli(&path, &[(3, 3)], &[(4, 3)], &fleet).unwrap();
+    let first = &v["plans"][0][0];
+    let step1 = (
+        first[0].as_u64().unwrap() as usize,
+        first[1].as_u64().unwrap() as usize,
+    );
+    assert!(
+        linf(step1, (4, 3)) >= 2,
+        "step 1 {step1:?} winds back to (4, 3)"
+    );
+    // The fleet planner's bound, in input units, lies below the objective.
+    let (j, lb) = (
+        v["objective"].as_f64().unwrap(),
+        v["lower_bound"].as_f64().unwrap(),
+    );
+    assert!(lb <= j * (1.0 + 1e-9) && v["status"] == "optimal" && v["backend"] == "fleet");
 }
 
 /// The paper's size (2 UAVs, 9×9, N_H = 8, starts (1,1) and (2,2)). Run with

@@ -157,13 +157,7 @@ pub fn bench_sweep(
                     map = cost_map(&s.costmap, &input).ok().map(|o| o.map);
                 }))
             };
-            let backend = if nu <= 2 && nx <= 9 {
-                Backend::Exact
-            } else if cfg!(feature = "highs") {
-                Backend::Highs
-            } else {
-                Backend::Microlp
-            };
+            let backend = Backend::Fleet;
             let plan = map.as_ref().map(|m| {
                 let ps = crate::planning::PlannerSettings {
                     backend,

@@ -17,13 +17,13 @@
 //! complete legal path. The planner refuses (status `Invalid`) when the joint state
 //! space exceeds [`ExactPlanner::MAX_STATES`]: in practice `N ≤ 2` on a 9×9 grid, or
 //! `N = 3` on grids up to about 5×5.
-use std::collections::HashMap;
 use std::time::Instant;
 
-use super::grid::{has_continuation, linf, plan_cost, Grid};
+use super::grid::{linf, plan_cost, Grid};
 use super::outcome::{PlanOutcome, PlanSource, PlanStatus};
 use super::request::PlanRequest;
 use super::settings::{Backend, PlannerSettings};
+use super::state_graph::{uav_graph, UavGraph};
 use super::Planner;
 use crate::costmap::{Area, CostMap};
 
@@ -31,100 +31,6 @@ use crate::costmap::{Area, CostMap};
 #[derive(Clone, Debug)]
 pub struct ExactPlanner {
     settings: PlannerSettings,
-}
-
-/// One UAV's layered state graph: `states[k]` and `succ[k][s]` (indices into `k+1`).
-struct UavGraph {
-    states: Vec<Vec<(Option<Area>, Area)>>,
-    succ: Vec<Vec<Vec<usize>>>,
-}
-
-fn uav_graph(
-    grid: &Grid,
-    start: Area,
-    previous: Option<Area>,
-    horizon: usize,
-    winding: Option<usize>,
-    terminal: bool,
-) -> UavGraph {
-    let prev0 = if winding.is_some() { previous } else { None };
-    let mut states = vec![vec![(prev0, start)]];
-    let mut succ: Vec<Vec<Vec<usize>>> = Vec::new();
-    for k in 0..horizon {
-        let mut next: Vec<(Option<Area>, Area)> = Vec::new();
-        let mut index: HashMap<(Option<Area>, Area), usize> = HashMap::new();
-        let mut succ_k = Vec::new();
-        for &(p, c) in &states[k] {
-            let mut list = Vec::new();
-            for n in grid.moves(c) {
-                if let (Some(d), Some(p)) = (winding, p) {
-                    if linf(p, n) < d {
-                        continue;
-                    }
-                }
-                let key = (winding.map(|_| c), n);
-                let id = *index.entry(key).or_insert_with(|| {
-                    next.push(key);
-                    next.len() - 1
-                });
-                list.push(id);
-            }
-            succ_k.push(list);
-        }
-        states.push(next);
-        succ.push(succ_k);
-    }
-    // Backward pruning: keep states with a complete continuation, renumber.
-    let mut alive: Vec<Vec<bool>> = states.iter().map(|s| vec![true; s.len()]).collect();
-    if terminal {
-        alive[horizon] = states[horizon]
-            .iter()
-            .map(|&(p, c)| has_continuation(grid, p, c, winding))
-            .collect();
-    }
-    for k in (0..horizon).rev() {
-        for s in 0..states[k].len() {
-            alive[k][s] = succ[k][s].iter().any(|&t| alive[k + 1][t]);
-        }
-    }
-    let renumber: Vec<Vec<Option<usize>>> = alive
-        .iter()
-        .map(|a| {
-            let mut next = 0;
-            a.iter()
-                .map(|&on| {
-                    on.then(|| {
-                        next += 1;
-                        next - 1
-                    })
-                })
-                .collect()
-        })
-        .collect();
-    let states: Vec<Vec<(Option<Area>, Area)>> = states
-        .iter()
-        .zip(&alive)
-        .map(|(s, a)| {
-            s.iter()
-                .zip(a)
-                .filter(|(_, &on)| on)
-                .map(|(&x, _)| x)
-                .collect()
-        })
-        .collect();
-    let succ = succ
-        .iter()
-        .enumerate()
-        .map(|(k, succ_k)| {
-            succ_k
-                .iter()
-                .zip(&alive[k])
-                .filter(|(_, &on)| on)
-                .map(|(list, _)| list.iter().filter_map(|&t| renumber[k + 1][t]).collect())
-                .collect()
-        })
-        .collect();
-    UavGraph { states, succ }
 }
 
 /// Mixed-radix strides (component 0 slowest).
@@ -293,7 +199,7 @@ impl Planner for ExactPlanner {
                 t0.elapsed(),
             );
         }
-        if let Err(e) = req.validate() {
+        if let Err(e) = req.validate_for(&self.settings) {
             return PlanOutcome::without_plan(
                 PlanStatus::Invalid(e.to_string()),
                 Backend::Exact,
@@ -308,6 +214,8 @@ impl Planner for ExactPlanner {
                 objective: Some(plan_cost(&cost, &plans)),
                 raw_objective: Some(plan_cost(&req.cost, &plans)),
                 mip_gap: Some(0.0),
+                lower_bound: None,
+                search: None,
                 solve_time: t0.elapsed(),
                 plans,
                 source: PlanSource::Solver,

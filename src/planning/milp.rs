@@ -400,7 +400,7 @@ impl Planner for MilpPlanner {
                 t0.elapsed(),
             );
         }
-        if let Err(e) = req.validate() {
+        if let Err(e) = req.validate_for(&self.settings) {
             return PlanOutcome::without_plan(
                 PlanStatus::Invalid(e.to_string()),
                 backend,

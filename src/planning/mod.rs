@@ -30,20 +30,23 @@ mod check;
 mod cli;
 mod exact;
 mod fallback;
+mod fleet;
 mod grid;
 mod milp;
 mod outcome;
 mod receding;
 mod request;
 mod settings;
+mod state_graph;
 
 pub use check::{check_plan, Violation};
 pub use cli::{parse_area, run_plan_cli, PlanCliError};
 pub use exact::ExactPlanner;
 pub use fallback::fallback_plan;
+pub use fleet::FleetPlanner;
 pub use grid::{linf, plan_cost};
 pub use milp::MilpPlanner;
-pub use outcome::{PlanOutcome, PlanSource, PlanStatus};
+pub use outcome::{PlanOutcome, PlanSource, PlanStatus, SearchStats};
 pub use receding::RecedingPlanner;
 pub use request::{PlanRequest, RequestError};
 pub use settings::{Backend, PlannerSettings, SettingsError};
@@ -64,6 +67,7 @@ impl<P: Planner + ?Sized> Planner for Box<P> {
 pub fn planner_for(settings: &PlannerSettings) -> Result<Box<dyn Planner + Send>, SettingsError> {
     settings.validate()?;
     Ok(match settings.backend {
+        Backend::Fleet => Box::new(FleetPlanner::new(settings.clone())),
         Backend::Exact => Box::new(ExactPlanner::new(settings.clone())),
         Backend::Highs | Backend::Microlp => Box::new(MilpPlanner::new(settings.clone())),
     })

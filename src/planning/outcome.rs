@@ -55,10 +55,24 @@ pub enum PlanSource {
     Solver,
     /// The remainder of the last good plan, shifted by one step ([`super::RecedingPlanner`]).
     PreviousPlan,
-    /// The safe fallback path ([`super::fallback_plan`]).
+    /// The safe fallback path ([`super::fallback_plan`]): separation and no-fly kept.
     Fallback,
+    /// No plan keeps separation and no-fly (or the starts already break separation):
+    /// every UAV holds its current area ([`super::fallback_plan`]).
+    Hold,
     /// No plan (only from a bare planner whose solve found none).
     None,
+}
+
+/// Effort of one fleet-planner solve.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SearchStats {
+    /// Lagrangian bound at the root on the normalised map.
+    pub root_bound: Option<f64>,
+    /// Subgradient steps at the root.
+    pub iterations: usize,
+    /// Branch-and-bound nodes created (0 when the root closed the gap).
+    pub nodes: usize,
 }
 
 /// Result of one planning call.
@@ -71,8 +85,13 @@ pub struct PlanOutcome {
     pub objective: Option<f64>,
     /// `J` on the raw map of the request (may be huge or infinite).
     pub raw_objective: Option<f64>,
-    /// Relative MIP gap the solver reached (0 for the exact planner).
+    /// Relative gap the solver proved, `(J − LB)/J` (0 for the exact planner).
     pub mip_gap: Option<f64>,
+    /// Proven lower bound `LB ≤ J*` on the normalised map, where the backend reports one
+    /// (the fleet planner).
+    pub lower_bound: Option<f64>,
+    /// Search effort of the fleet planner.
+    pub search: Option<SearchStats>,
     /// Wall-clock time of the call.
     #[serde(serialize_with = "secs")]
     pub solve_time: Duration,
@@ -94,6 +113,8 @@ impl PlanOutcome {
             objective: None,
             raw_objective: None,
             mip_gap: None,
+            lower_bound: None,
+            search: None,
             solve_time,
             plans: Vec::new(),
             source: PlanSource::None,

@@ -6,7 +6,8 @@
 //! start. If the solve yields no plan (infeasible, timed out, solver error, refused),
 //! the shifted plan is returned instead when it still satisfies every constraint of
 //! the new request (`source = PreviousPlan`), else [`fallback_plan`]
-//! (`source = Fallback`). The status always records what the solver said.
+//! (`source = Fallback`, or `Hold` when no plan keeps separation and no-fly). The
+//! status always records what the solver said.
 use super::check::check_plan;
 use super::fallback::{complete_plan, fallback_plan};
 use super::grid::plan_cost;
@@ -65,7 +66,7 @@ impl<P: Planner> RecedingPlanner<P> {
             }
             remainder.push(plan[1..].to_vec());
         }
-        let plans = complete_plan(req, &self.settings, &remainder, 0)?;
+        let plans = complete_plan(req, &self.settings, &remainder)?;
         check_plan(req, &self.settings, &plans).ok().map(|()| plans)
     }
 }
@@ -83,7 +84,7 @@ impl<P: Planner> Planner for RecedingPlanner<P> {
         if !(out.status.has_plan() && out.plans.len() == req.uavs()) {
             let (plans, source) = match shifted {
                 Some(p) => (p, PlanSource::PreviousPlan),
-                None => (fallback_plan(req, &self.settings), PlanSource::Fallback),
+                None => fallback_plan(req, &self.settings),
             };
             let fits = req.validate().is_ok() && plans.iter().all(|p| p.len() == req.horizon());
             out.objective = fits.then(|| plan_cost(&req.cost.normalized(), &plans));

@@ -1,6 +1,7 @@
 //! One planning request: the cost map `U_kmn` of (40) for steps `k = 1..N_H`, each
 //! UAV's current area (step 0) and the area it left before that (step −1, for
 //! anti-winding across replans, §9).
+use super::settings::PlannerSettings;
 use crate::costmap::{Area, CostMap};
 
 /// Input of one solve of (42).
@@ -42,6 +43,13 @@ pub enum RequestError {
     },
     #[error("plan request: {got} previous areas for {uavs} UAVs")]
     PreviousLength { got: usize, uavs: usize },
+    #[error("plan request: UAVs {a} and {b} both start in area {area:?}; with separation {separation} two UAVs cannot hold one area")]
+    SharedStart {
+        a: usize,
+        b: usize,
+        area: Area,
+        separation: usize,
+    },
 }
 
 impl PlanRequest {
@@ -114,6 +122,28 @@ impl PlanRequest {
             if let Some(area) = *p {
                 if !self.inside(area) {
                     return Err(RequestError::PreviousOutside { uav, area, nx, ny });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`validate`](Self::validate), and the facts that need the settings: with
+    /// separation on, no two UAVs start in the same area. Starts closer than `σ` but in
+    /// different areas are legal: §9 separates the planned steps `1..N_H`, and the
+    /// paper's own starts (Table I: areas (1, 1) and (2, 2), `σ = 2`) are adjacent.
+    pub fn validate_for(&self, settings: &PlannerSettings) -> Result<(), RequestError> {
+        self.validate()?;
+        let sep = settings.separation;
+        for a in 0..self.uavs() {
+            for b in a + 1..self.uavs() {
+                if sep > 0 && self.starts[a] == self.starts[b] {
+                    return Err(RequestError::SharedStart {
+                        a,
+                        b,
+                        area: self.starts[a],
+                        separation: sep,
+                    });
                 }
             }
         }

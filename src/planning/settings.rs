@@ -8,6 +8,9 @@ use crate::costmap::Area;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Backend {
+    /// The exact fleet planner ([`super::FleetPlanner`]): Lagrangian bound and branch
+    /// and bound over conflicts, for any number of UAVs. The default.
+    Fleet,
     /// HiGHS branch and cut through `good_lp` (crate feature `highs`, on by default).
     /// Without the feature a request for it is answered by microlp, and the outcome
     /// records the backend that actually ran.
@@ -23,7 +26,7 @@ pub enum Backend {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerSettings {
-    /// Solver for (42). Default: HiGHS.
+    /// Solver for (42). Default: the exact fleet planner.
     pub backend: Backend,
     /// Wall-clock budget of one MILP solve in seconds. Default 2 s: the planner runs
     /// every `D_t = 5 s` (§8), and the paper-size problem (2 UAVs, 9×9, `N_H = 8`)
@@ -62,7 +65,7 @@ pub struct PlannerSettings {
 impl Default for PlannerSettings {
     fn default() -> Self {
         Self {
-            backend: Backend::Highs,
+            backend: Backend::Fleet,
             time_limit_s: 2.0,
             mip_rel_gap: 1e-6,
             highs_presolve: false,
