@@ -207,3 +207,148 @@ fn fleet_optimum_equals_independent_optima_on_100_instances() {
     assert!(compared >= 40, "only {compared} instances had a reference");
     assert!(optimal >= 30);
 }
+
+/// A budget that stops the search still reports a sound bound: below the optimum that
+/// the unbounded search proves, and a gap that matches it.
+#[test]
+fn a_stopped_search_reports_a_sound_bound_and_gap() {
+    let mut stopped_early = 0;
+    for seed in 0..12u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
+        let cost = map(&mut rng, Shape::Smooth, 8, 9, 9);
+        let starts = vec![(1, 1), (9, 9), (9, 1), (1, 9), (5, 5)];
+        let req = PlanRequest::new(cost, starts);
+        let full = FleetPlanner::new(PlannerSettings {
+            time_limit_s: 60.0,
+            ..PlannerSettings::default()
+        })
+        .plan(&req);
+        assert_eq!(full.status, PlanStatus::Optimal, "seed {seed}");
+        let j_star = full.objective.unwrap();
+        let short = PlannerSettings {
+            time_limit_s: 1e-4,
+            ..PlannerSettings::default()
+        };
+        let out = FleetPlanner::new(short.clone()).plan(&req);
+        assert_sound(&req, &short, &out, &format!("seed {seed}"));
+        let lb = out.lower_bound.unwrap();
+        assert!(
+            lb <= j_star + 1e-9,
+            "seed {seed}: bound {lb} above J* = {j_star}"
+        );
+        match out.status {
+            PlanStatus::Feasible { gap } => {
+                stopped_early += 1;
+                let j = out.objective.unwrap();
+                assert!(j >= j_star - 1e-9);
+                assert!((gap - (j - lb) / j).abs() < 1e-12 && gap > 0.0);
+                assert_eq!(out.mip_gap, Some(gap));
+            }
+            PlanStatus::Optimal => assert!((out.objective.unwrap() - j_star).abs() <= tol(j_star)),
+            ref s => panic!("seed {seed}: {s:?}"),
+        }
+    }
+    eprintln!("{stopped_early} of 12 searches stopped by the budget");
+}
+
+/// UAVs boxed in by no-fly areas: `Infeasible`, never a panic, and the receding
+/// planner's fallback keeps separation and no-fly or says that no safe plan exists.
+#[test]
+fn boxed_in_uavs_are_infeasible_and_fall_back_safely() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    // (a) A 2×2 grid: any two areas are adjacent, so no plan separates two UAVs.
+    let tiny = PlanRequest::new(map(&mut rng, Shape::Random, 3, 2, 2), vec![(1, 1), (2, 2)]);
+    // (b) Two UAVs in one-area pockets walled by no-fly areas, moving forbidden.
+    let cost = map(&mut rng, Shape::Random, 4, 7, 7);
+    let pocket = PlannerSettings {
+        no_fly: [(1, 2), (2, 1), (2, 2), (6, 7), (7, 6), (6, 6)].to_vec(),
+        ..PlannerSettings::default()
+    };
+    let walled = PlanRequest::new(cost, vec![(1, 1), (7, 7)]);
+    for (req, settings, safe) in [
+        (&tiny, PlannerSettings::default(), false),
+        (&walled, pocket, true),
+    ] {
+        let out = FleetPlanner::new(settings.clone()).plan(req);
+        assert_eq!(out.status, PlanStatus::Infeasible);
+        assert!(out.plans.is_empty());
+        let mut receding = RecedingPlanner::from_settings(settings.clone()).unwrap();
+        let fb = receding.plan(req);
+        assert_eq!(fb.status, PlanStatus::Infeasible);
+        assert_eq!(fb.plans.len(), req.uavs());
+        if safe {
+            // Holding in the pocket keeps separation and no-fly: a safe fallback.
+            assert_eq!(fb.source, PlanSource::Fallback);
+            let relaxed = PlannerSettings {
+                hover: true,
+                anti_winding: None,
+                terminal_continuation: false,
+                ..settings.clone()
+            };
+            check_plan(req, &relaxed, &fb.plans).unwrap();
+        } else {
+            // Nothing keeps separation: every UAV holds its area, and the source says so.
+            assert_eq!(fb.source, PlanSource::Hold);
+            for (plan, &s) in fb.plans.iter().zip(&req.starts) {
+                assert!(plan.iter().all(|&a| a == s));
+            }
+        }
+    }
+}
+
+/// On every infeasible random instance the fallback keeps separation and no-fly, or
+/// is the declared hold.
+#[test]
+fn fallbacks_never_collide() {
+    let mut checked = 0;
+    for seed in 0..100u64 {
+        let (req, settings) = instance(seed);
+        let mut receding = RecedingPlanner::from_settings(settings.clone()).unwrap();
+        let out = receding.plan(&req);
+        if out.status != PlanStatus::Infeasible {
+            continue;
+        }
+        checked += 1;
+        match out.source {
+            PlanSource::Hold => {}
+            PlanSource::Fallback => {
+                let relaxed = PlannerSettings {
+                    hover: true,
+                    anti_winding: None,
+                    terminal_continuation: false,
+                    ..settings.clone()
+                };
+                check_plan(&req, &relaxed, &out.plans)
+                    .unwrap_or_else(|v| panic!("seed {seed}: {v}"));
+            }
+            s => panic!("seed {seed}: source {s:?}"),
+        }
+    }
+    assert!(checked >= 5, "only {checked} infeasible instances");
+}
+
+/// Negative costs are allowed: the planner sees the affinely normalised map, so a
+/// constant shift of every cost changes neither the plan nor the normalised objective.
+#[test]
+fn negative_costs_plan_like_their_shift() {
+    for seed in 0..10u64 {
+        let (req, settings) = instance(200 + seed * 5 + 2); // three UAVs
+        let mut shifted = req.clone();
+        for k in 1..=req.horizon() {
+            for n in 1..=req.cost.ny {
+                for m in 1..=req.cost.nx {
+                    shifted.cost.set(k, m, n, req.cost.get(k, m, n) - 1e4);
+                }
+            }
+        }
+        let a = FleetPlanner::new(settings.clone()).plan(&req);
+        let b = FleetPlanner::new(settings.clone()).plan(&shifted);
+        assert_eq!(a.status, b.status, "seed {seed}");
+        if let (Some(ja), Some(jb)) = (a.objective, b.objective) {
+            assert!((ja - jb).abs() <= tol(ja), "seed {seed}: {ja} vs {jb}");
+            let raw = plan_cost(&shifted.cost, &b.plans);
+            assert!((b.raw_objective.unwrap() - raw).abs() <= 1e-9 * raw.abs());
+            assert!(raw < 0.0);
+        }
+    }
+}

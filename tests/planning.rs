@@ -568,7 +568,7 @@ fn settings_serde_defaults_and_validation() {
     let d = PlannerSettings::default();
     assert_eq!(
         (d.backend, d.hover, d.anti_winding, d.separation),
-        (Backend::Highs, false, Some(2), 2)
+        (Backend::Fleet, false, Some(2), 2)
     );
     let s: PlannerSettings =
         serde_json::from_str(r#"{"backend": "exact", "no_fly": [[2, 3]]}"#).unwrap();

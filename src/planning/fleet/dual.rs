@@ -13,6 +13,8 @@
 //! `t = μ (UB − L) / ‖g‖²`, and `μ` halved after [`STALL`] steps without progress.
 //! Along the way the relaxed paths are repaired into plans by prioritised planning on
 //! the penalised costs, which gives the upper bound `UB`.
+use std::time::Instant;
+
 use super::paths::{Path, PathDp};
 use super::problem::{Fleet, Mask};
 
@@ -23,7 +25,7 @@ const STALL: usize = 4;
 pub(crate) struct Dual {
     /// `λ[k·W + w]` for steps `k = 1..=N_H` (row 0 unused).
     pub lambda: Vec<f64>,
-    /// `π` of `lambda`, laid out like [`Fleet::cost`], plus the unpenalised cost.
+    /// The priced costs `U + π(λ)`, laid out like [`Fleet::cost`].
     pub priced: Vec<f64>,
     /// `Σ λ`.
     pub lambda_sum: f64,
@@ -56,13 +58,15 @@ pub(crate) fn keep_best(best: &mut Option<Vec<Path>>, cand: Option<Vec<Path>>) {
 }
 
 /// Subgradient ascent from `λ = 0` for at most `max_iter` steps, stopping early when
-/// `UB − L ≤ tol`. `incumbent` is improved in place by every repair.
+/// `UB − L ≤ tol` or at the deadline (after at least one step). `incumbent` is improved
+/// in place by every repair.
 pub(crate) fn ascend(
     fleet: &Fleet,
     masks: &mut [Mask],
     dps: &mut [PathDp],
     incumbent: &mut Option<Vec<Path>>,
     max_iter: usize,
+    deadline: Instant,
     tol: impl Fn(f64) -> f64,
 ) -> Dual {
     let n = fleet.uavs();
@@ -135,6 +139,9 @@ pub(crate) fn ascend(
             if ub - best.bound <= tol(ub) {
                 break;
             }
+        }
+        if Instant::now() >= deadline {
+            break;
         }
         let Some(w) = &fleet.windows else { break };
         usage.fill(0);

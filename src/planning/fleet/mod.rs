@@ -138,12 +138,14 @@ impl FleetPlanner {
             fleet.prioritised(&order, &fleet.cost, &mut masks, &mut dps),
         );
         let tol = self.tol();
+        let deadline = t0 + Duration::from_secs_f64(self.settings.time_limit_s);
         let dual = ascend(
             &fleet,
             &mut masks,
             &mut dps,
             &mut best,
             ROOT_ITERATIONS,
+            deadline,
             &tol,
         );
         stats.root_bound = Some(dual.bound);
@@ -165,7 +167,7 @@ impl FleetPlanner {
                     return done(PlanStatus::Infeasible, Vec::new(), None, stats);
                 };
                 let budget = Budget {
-                    deadline: t0 + Duration::from_secs_f64(self.settings.time_limit_s),
+                    deadline,
                     max_nodes: MAX_NODES,
                 };
                 let end = branch_and_bound(&fleet, &dual, plain, priced, best, &budget, &tol);
@@ -190,7 +192,7 @@ impl FleetPlanner {
                 stats,
             );
         }
-        let ub: f64 = best.iter().map(|p| p.cost).sum();
+        let ub = plan_cost(&cost, &plans); // the objective `done` reports
         let lb = lb.min(ub);
         let status = if ub - lb <= tol(ub) {
             PlanStatus::Optimal
