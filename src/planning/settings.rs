@@ -11,9 +11,10 @@ pub enum Backend {
     /// The exact fleet planner ([`super::FleetPlanner`]): Lagrangian bound and branch
     /// and bound over conflicts, for any number of UAVs. The default.
     Fleet,
-    /// HiGHS branch and cut through `good_lp` (crate feature `highs`, on by default).
-    /// Without the feature a request for it is answered by microlp, and the outcome
-    /// records the backend that actually ran.
+    /// HiGHS branch and cut through `good_lp` (opt-in crate feature `highs`, which needs
+    /// cmake and libclang); a cross-check of the fleet planner. Without the feature a
+    /// request for it is answered by microlp, and the outcome records the backend that
+    /// actually ran.
     Highs,
     /// microlp, the pure-Rust MILP solver in `good_lp` (always compiled).
     Microlp,
@@ -28,12 +29,12 @@ pub enum Backend {
 pub struct PlannerSettings {
     /// Solver for (42). Default: the exact fleet planner.
     pub backend: Backend,
-    /// Wall-clock budget of one MILP solve in seconds. Default 2 s: the planner runs
-    /// every `D_t = 5 s` (§8), and the paper-size problem (2 UAVs, 9×9, `N_H = 8`)
-    /// solves to optimality with HiGHS in well under that.
+    /// Wall-clock budget of one solve in seconds (fleet search or MILP). Default 2 s: the
+    /// planner runs every `D_t = 5 s` (§8), and the paper-size problem (2 UAVs, 9×9,
+    /// `N_H = 8`) solves to optimality in well under that.
     pub time_limit_s: f64,
-    /// Relative MIP gap at which the MILP solver may stop and call the incumbent
-    /// optimal. Default `1e-6`: on the `[0, 1]`-normalised map the objective is at most
+    /// Relative gap `(J − LB)/J` at which the fleet search or the MILP solver may stop
+    /// and call the incumbent optimal. Default `1e-6`: on the `[0, 1]`-normalised map the objective is at most
     /// `N·N_H`, so the incumbent is within `1e-6·J` of the optimum, far below the cost
     /// differences that matter. (The HiGHS absolute gap is set to 0.)
     pub mip_rel_gap: f64,

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::costmap::{cost_map, Area, CostMap, CostMapInput, CostMapSettings, CostMapStatus};
 use crate::grid::Grid;
-use crate::planning::{PlanRequest, Planner, PlannerSettings, RecedingPlanner};
+use crate::planning::{PlanRequest, PlanSource, Planner, PlannerSettings, RecedingPlanner};
 use crate::sensing::SensorModel;
 use crate::simulation::strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};
 use crate::vehicle::{
@@ -207,6 +207,18 @@ impl Strategy for Adaptive {
         self.last_start = starts.into_iter().map(Some).collect();
         let dt = self.settings.dt_plan;
         let mut note = note;
+        if outcome.source != PlanSource::Solver {
+            // Which receding-horizon fallback flies (the status says why).
+            note = format!(
+                "{note}; flying the {}",
+                match outcome.source {
+                    PlanSource::PreviousPlan => "shifted previous plan",
+                    PlanSource::Fallback => "safe fallback plan",
+                    PlanSource::Hold => "hold: no plan keeps separation and no-fly",
+                    PlanSource::Solver | PlanSource::None => "last plan",
+                }
+            );
+        }
         if outcome.plans.len() == refs.len() {
             for (i, plan) in outcome.plans.iter().enumerate() {
                 let wps: Vec<Waypoint> = plan
