@@ -3,7 +3,10 @@
 //! short run writing CF and mission files (re-parsed with the format rules), and bad
 //! inputs that must fail by name and write nothing.
 #[cfg(feature = "netcdf")]
+mod support;
+#[cfg(feature = "netcdf")]
 mod netcdf_workflow {
+    use crate::support::Nc;
     use std::path::{Path, PathBuf};
 
     use spillsense::app::{
@@ -47,9 +50,7 @@ mod netcdf_workflow {
     }
 
     fn nc_values(path: &Path, var: &str) -> Vec<f64> {
-        let f = netcdf::open(path).unwrap();
-        let v = f.variable(var).unwrap_or_else(|| panic!("{var}"));
-        v.get_values::<f64, _>(..).unwrap()
+        Nc::open(path).values(var)
     }
 
     /// Regenerates the shipped example in place (`cargo test … -- --ignored`).
@@ -208,10 +209,6 @@ mod netcdf_workflow {
         rows
     }
 
-    fn attr(v: &netcdf::Variable, name: &str) -> String {
-        String::try_from(v.attribute_value(name).unwrap().unwrap()).unwrap()
-    }
-
     /// A 25 s run of the example (exact planner) writes the usual files plus estimate.nc,
     /// tracks.nc and the missions, which follow the formats; the executed waypoints are
     /// the first planned areas' centres at t + D_t; `export_run_dir` reproduces the
@@ -251,29 +248,20 @@ mod netcdf_workflow {
         assert!(!files_in(&a).iter().any(|f| f.contains(".tmp")));
 
         // CF estimate.
-        let f = netcdf::open(a.join("estimate.nc")).unwrap();
-        let gattr = |n: &str| String::try_from(f.attribute(n).unwrap().value().unwrap()).unwrap();
-        assert_eq!(gattr("Conventions"), "CF-1.8");
-        assert!(gattr("frame").contains("azimuthal-equidistant"));
-        let c = f.variable("concentration").unwrap();
-        assert_eq!(attr(&c, "units"), "g");
-        assert_eq!(attr(&c, "coordinates"), "lat lon");
+        let f = Nc::open(a.join("estimate.nc"));
+        assert_eq!(f.gattr("Conventions"), "CF-1.8");
+        assert!(f.gattr("frame").contains("azimuthal-equidistant"));
+        assert_eq!(f.attr("concentration", "units"), "g");
+        assert_eq!(f.attr("concentration", "coordinates"), "lat lon");
         assert_eq!(
-            attr(&c, "ancillary_variables"),
+            f.attr("concentration", "ancillary_variables"),
             "concentration_standard_error"
         );
-        assert!(c.attribute("_FillValue").is_some());
-        let t: Vec<f64> = f.variable("time").unwrap().get_values(..).unwrap();
+        assert!(f.has_attr("concentration", "_FillValue"));
+        let t = f.values("time");
         assert_eq!(t, [0.0, 5.0, 10.0, 15.0, 20.0, 25.0]);
-        assert_eq!(
-            attr(&f.variable("time").unwrap(), "units"),
-            "seconds since 2026-06-15 08:00:00"
-        );
-        let se: Vec<f64> = f
-            .variable("concentration_standard_error")
-            .unwrap()
-            .get_values(..)
-            .unwrap();
+        assert_eq!(f.attr("time", "units"), "seconds since 2026-06-15 08:00:00");
+        let se = f.values("concentration_standard_error");
         // P₃(0) = 100 I: standard error 10 at t = 0; by 25 s it has shrunk where the UAVs
         // measured (and grown with Q = I where they did not).
         assert!(
@@ -290,14 +278,11 @@ mod netcdf_workflow {
         assert!(last.iter().all(|v| v.is_finite()) && lo < 5.0, "{lo}");
         drop(f);
         // CF trajectories.
-        let f = netcdf::open(a.join("tracks.nc")).unwrap();
-        assert_eq!(
-            String::try_from(f.attribute("featureType").unwrap().value().unwrap()).unwrap(),
-            "trajectory"
-        );
-        let ids: Vec<i32> = f.variable("trajectory").unwrap().get_values(..).unwrap();
-        assert_eq!(ids, [1, 2]);
-        let lat: Vec<f64> = f.variable("lat").unwrap().get_values(..).unwrap();
+        let f = Nc::open(a.join("tracks.nc"));
+        assert_eq!(f.gattr("featureType"), "trajectory");
+        let ids = f.values("trajectory");
+        assert_eq!(ids, [1.0, 2.0]);
+        let lat = f.values("lat");
         assert!((lat[0] - 60.6).abs() < 0.01);
         drop(f);
 

@@ -1,6 +1,8 @@
 //! Georeferencing and file formats: the local frame against geodesics, NetCDF forcing
 //! round trips (packed and analytic), mission/CF outputs re-parsed, and bad inputs.
 //! Every input file is made here, in a temporary folder.
+#[cfg(feature = "netcdf")]
+mod support;
 use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
 use spillsense::geo::{Epoch, GeoSpec, LocalFrame};
 use spillsense::grid::Grid;
@@ -357,6 +359,8 @@ fn mission_files_follow_the_formats() {
 #[cfg(feature = "netcdf")]
 mod netcdf_files {
     use super::*;
+    use crate::support::Nc;
+    use netcdf_writer::{NcAttrValue, NcFileBuilder, NcWriteOptions};
     use spillsense::io::cf_writer::{
         write_estimate_netcdf, write_tracks_netcdf, CfMetadata, EstimateSeries, TrackSeries,
     };
@@ -644,27 +648,34 @@ mod netcdf_files {
         read_current(&outside, &request(&frame, [0.0, 300.0])).unwrap();
     }
 
+    fn text(s: &str) -> NcAttrValue {
+        NcAttrValue::Chars(s.into())
+    }
+
+    /// Write `b` to `path` (NetCDF-3 64-bit offset, pure Rust).
+    fn save(b: &NcFileBuilder, path: &Path) {
+        std::fs::write(path, b.to_vec(NcWriteOptions::offset64()).unwrap().1).unwrap();
+    }
+
     fn raw_file(path: &Path, var: &str, time_units: Option<&str>, times: &[f64]) {
-        let mut f = netcdf::create(path).unwrap();
-        f.add_dimension("time", times.len()).unwrap();
-        f.add_dimension("lat", 3).unwrap();
-        f.add_dimension("lon", 3).unwrap();
-        let mut t = f.add_variable::<f64>("time", &["time"]).unwrap();
+        let mut f = NcFileBuilder::new();
+        let td = f.add_dimension("time", times.len() as u64).unwrap();
+        let la = f.add_dimension("lat", 3).unwrap();
+        let lo = f.add_dimension("lon", 3).unwrap();
+        let t = f.add_variable::<f64>("time", &[td]).unwrap();
         if let Some(u) = time_units {
-            t.put_attribute("units", u).unwrap();
+            f.add_variable_attribute(t, "units", text(u)).unwrap();
         }
-        t.put_values(times, ..).unwrap();
-        let mut la = f.add_variable::<f64>("lat", &["lat"]).unwrap();
-        la.put_values(&[59.99, 60.0, 60.01], ..).unwrap();
-        let mut lo = f.add_variable::<f64>("lon", &["lon"]).unwrap();
-        lo.put_values(&[4.98, 5.0, 5.02], ..).unwrap();
+        f.write_variable(t, times).unwrap();
+        let v = f.add_variable::<f64>("lat", &[la]).unwrap();
+        f.write_variable(v, &[59.99, 60.0, 60.01]).unwrap();
+        let v = f.add_variable::<f64>("lon", &[lo]).unwrap();
+        f.write_variable(v, &[4.98, 5.0, 5.02]).unwrap();
         for name in [var, "vo"] {
-            let mut v = f
-                .add_variable::<f32>(name, &["time", "lat", "lon"])
-                .unwrap();
-            v.put_values(&vec![0.1f32; 9 * times.len()], ..).unwrap();
+            let v = f.add_variable::<f32>(name, &[td, la, lo]).unwrap();
+            f.write_variable(v, &vec![0.1f32; 9 * times.len()]).unwrap();
         }
-        f.close().unwrap();
+        save(&f, path);
     }
 
     /// Reading fails clearly, and nothing is written when it does (the importer below
@@ -780,16 +791,16 @@ mod netcdf_files {
         let hours = [9.5, 10.0, 10.25, 11.0];
         let (ny, nx) = (3, 4);
         {
-            let mut f = netcdf::create(&path).unwrap();
-            f.add_dimension("time_counter", 4).unwrap();
-            f.add_dimension("y", ny).unwrap();
-            f.add_dimension("x", nx).unwrap();
-            let mut t = f
-                .add_variable::<f64>("time_counter", &["time_counter"])
+            let mut f = NcFileBuilder::new();
+            let td = f.add_dimension("time_counter", 4).unwrap();
+            let yd = f.add_dimension("y", ny as u64).unwrap();
+            let xd = f.add_dimension("x", nx as u64).unwrap();
+            let t = f.add_variable::<f64>("time_counter", &[td]).unwrap();
+            f.add_variable_attribute(t, "standard_name", text("time"))
                 .unwrap();
-            t.put_attribute("standard_name", "time").unwrap();
-            t.put_attribute("units", "hours since 2026-12-14").unwrap();
-            t.put_values(&hours, ..).unwrap();
+            f.add_variable_attribute(t, "units", text("hours since 2026-12-14"))
+                .unwrap();
+            f.write_variable(t, &hours).unwrap();
             let lat: Vec<f64> = (0..ny * nx)
                 .map(|k| 59.99 + 0.01 * (k / nx) as f64)
                 .collect();
@@ -797,17 +808,16 @@ mod netcdf_files {
                 .map(|k| 4.98 + 0.01 * (k % nx) as f64)
                 .collect();
             for (name, vals) in [("nav_lat", &lat), ("nav_lon", &lon)] {
-                let mut c = f.add_variable::<f64>(name, &["y", "x"]).unwrap();
-                c.put_values(vals, ..).unwrap();
+                let c = f.add_variable::<f64>(name, &[yd, xd]).unwrap();
+                f.write_variable(c, vals).unwrap();
             }
             for (name, sn, val) in [
                 ("U_surf", "surface_eastward_sea_water_velocity", 0.1f32),
                 ("V_surf", "surface_northward_sea_water_velocity", 0.0f32),
             ] {
-                let mut v = f
-                    .add_variable::<f32>(name, &["time_counter", "y", "x"])
+                let v = f.add_variable::<f32>(name, &[td, yd, xd]).unwrap();
+                f.add_variable_attribute(v, "standard_name", text(sn))
                     .unwrap();
-                v.put_attribute("standard_name", sn).unwrap();
                 let data: Vec<f32> = (0..4 * ny * nx)
                     .map(|k| {
                         val + if val > 0.0 {
@@ -817,9 +827,9 @@ mod netcdf_files {
                         }
                     })
                     .collect();
-                v.put_values(&data, ..).unwrap();
+                f.write_variable(v, &data).unwrap();
             }
-            f.close().unwrap();
+            save(&f, &path);
         }
         let frame = LocalFrame::new(LAT0, LON0, 0.0);
         let f = read_current(&path, &request(&frame, [-1800.0, 300.0])).unwrap();
@@ -847,10 +857,6 @@ mod netcdf_files {
         }
     }
 
-    fn attr(v: &netcdf::Variable, name: &str) -> String {
-        String::try_from(v.attribute_value(name).unwrap().unwrap()).unwrap()
-    }
-
     #[test]
     fn estimate_file_is_cf() {
         let dir = tempfile::tempdir().unwrap();
@@ -871,52 +877,37 @@ mod netcdf_files {
             units: "g",
         };
         write_estimate_netcdf(&path, &series, &frame, &epoch(), &meta()).unwrap();
-        let f = netcdf::open(&path).unwrap();
-        let g = |n: &str| String::try_from(f.attribute(n).unwrap().value().unwrap()).unwrap();
-        assert_eq!(g("Conventions"), "CF-1.8");
-        assert!(g("history").contains("spillsense run paper.toml"));
-        assert!(g("scenario").contains("origin = [60.0, 5.0]"));
-        assert!(g("frame").contains("azimuthal-equidistant"));
-        let t = f.variable("time").unwrap();
-        assert_eq!(attr(&t, "units"), "seconds since 2026-12-14 10:00:00");
-        assert_eq!(attr(&t, "standard_name"), "time");
-        let c = f.variable("concentration").unwrap();
-        let dims: Vec<String> = c.dimensions().iter().map(|d| d.name()).collect();
-        assert_eq!(dims, ["time", "y", "x"]);
-        assert_eq!(attr(&c, "units"), "g");
-        assert_eq!(attr(&c, "coordinates"), "lat lon");
+        let f = Nc::open(&path);
+        assert_eq!(f.gattr("Conventions"), "CF-1.8");
+        assert!(f.gattr("history").contains("spillsense run paper.toml"));
+        assert!(f.gattr("scenario").contains("origin = [60.0, 5.0]"));
+        assert!(f.gattr("frame").contains("azimuthal-equidistant"));
+        assert_eq!(f.attr("time", "units"), "seconds since 2026-12-14 10:00:00");
+        assert_eq!(f.attr("time", "standard_name"), "time");
+        assert_eq!(f.dims("concentration"), ["time", "y", "x"]);
+        assert_eq!(f.attr("concentration", "units"), "g");
+        assert_eq!(f.attr("concentration", "coordinates"), "lat lon");
         assert_eq!(
-            attr(&c, "ancillary_variables"),
+            f.attr("concentration", "ancillary_variables"),
             "concentration_standard_error"
         );
-        assert!(c.attribute("_FillValue").is_some());
+        assert!(f.has_attr("concentration", "_FillValue"));
         // State (m, n) = (3, 2) is index (2−1)·3 + (3−1) = 5 → [y=1][x=2].
-        let vals: Vec<f64> = c.get_values(..).unwrap();
+        let vals = f.values("concentration");
         assert_eq!(vals[6 + 5], 15.0);
-        let se = f.variable("concentration_standard_error").unwrap();
-        assert!(attr(&se, "long_name").contains("standard error"));
-        let s: Vec<f64> = se.get_values(..).unwrap();
+        assert!(f
+            .attr("concentration_standard_error", "long_name")
+            .contains("standard error"));
+        let s = f.values("concentration_standard_error");
         assert_eq!((s[0], s[6], s[11]), (2.0, 3.0, 0.0));
-        let x: Vec<f64> = f.variable("x").unwrap().get_values(..).unwrap();
-        assert_eq!(x, vec![50.0, 100.0, 150.0]);
-        assert_eq!(attr(&f.variable("x").unwrap(), "units"), "m");
-        let lat = f.variable("lat").unwrap();
-        assert_eq!(attr(&lat, "standard_name"), "latitude");
-        assert_eq!(attr(&lat, "units"), "degrees_north");
-        assert_eq!(attr(&f.variable("lon").unwrap(), "units"), "degrees_east");
-        let la: Vec<f64> = lat.get_values(..).unwrap();
-        assert!(
-            (frame.to_local(
-                la[5],
-                f.variable("lon").unwrap().get_values::<f64, _>(..).unwrap()[5]
-            )[1] - 100.0)
-                .abs()
-                < 1e-6
-        );
-        assert_eq!(
-            attr(&f.variable("crs").unwrap(), "grid_mapping_name"),
-            "azimuthal_equidistant"
-        );
+        assert_eq!(f.values("x"), vec![50.0, 100.0, 150.0]);
+        assert_eq!(f.attr("x", "units"), "m");
+        assert_eq!(f.attr("lat", "standard_name"), "latitude");
+        assert_eq!(f.attr("lat", "units"), "degrees_north");
+        assert_eq!(f.attr("lon", "units"), "degrees_east");
+        let (la, lo) = (f.values("lat"), f.values("lon"));
+        assert!((frame.to_local(la[5], lo[5])[1] - 100.0).abs() < 1e-6);
+        assert_eq!(f.attr("crs", "grid_mapping_name"), "azimuthal_equidistant");
         assert_eq!(files_in(dir.path()), vec!["estimate.nc"]);
     }
 
@@ -942,33 +933,23 @@ mod netcdf_files {
             },
         ];
         write_tracks_netcdf(&path, &tracks, &frame, &epoch(), &meta()).unwrap();
-        let f = netcdf::open(&path).unwrap();
-        let g = |n: &str| String::try_from(f.attribute(n).unwrap().value().unwrap()).unwrap();
-        assert_eq!(g("featureType"), "trajectory");
-        assert_eq!(g("Conventions"), "CF-1.8");
-        assert_eq!(
-            attr(&f.variable("trajectory").unwrap(), "cf_role"),
-            "trajectory_id"
-        );
-        let t = f.variable("time").unwrap();
-        let dims: Vec<String> = t.dimensions().iter().map(|d| d.name()).collect();
-        assert_eq!(dims, ["trajectory", "obs"]);
-        assert!(attr(&t, "units").starts_with("seconds since 2026-12-14"));
-        let tv: Vec<f64> = t.get_values(..).unwrap();
-        let fill = f64::try_from(t.attribute_value("_FillValue").unwrap().unwrap()).unwrap();
+        let f = Nc::open(&path);
+        assert_eq!(f.gattr("featureType"), "trajectory");
+        assert_eq!(f.gattr("Conventions"), "CF-1.8");
+        assert_eq!(f.attr("trajectory", "cf_role"), "trajectory_id");
+        assert_eq!(f.dims("time"), ["trajectory", "obs"]);
+        assert!(f
+            .attr("time", "units")
+            .starts_with("seconds since 2026-12-14"));
+        let tv = f.values("time");
+        let fill = f.attr_f64("time", "_FillValue");
         assert_eq!(&tv[..4], &[0.0, 1.0, 2.0, 0.0]);
         assert_eq!(tv[4], fill);
         for v in ["lat", "lon", "x", "y"] {
-            assert!(f.variable(v).is_some(), "{v}");
+            assert!(f.has_var(v), "{v}");
         }
-        assert_eq!(
-            attr(&f.variable("lat").unwrap(), "standard_name"),
-            "latitude"
-        );
-        assert_eq!(
-            attr(&f.variable("x").unwrap(), "coordinates"),
-            "time lat lon"
-        );
+        assert_eq!(f.attr("lat", "standard_name"), "latitude");
+        assert_eq!(f.attr("x", "coordinates"), "time lat lon");
     }
 
     /// A writer failure (bad input, or a NetCDF error midway) leaves neither the file

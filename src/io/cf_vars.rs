@@ -3,10 +3,16 @@
 //! regular grid), the time axis (units, calendar, monotonicity) and reading a
 //! sub-block with CF packing (`scale_factor`, `add_offset`, `_FillValue`,
 //! `missing_value`, default fills) applied, missing values as NaN.
+//!
+//! Files are read with the pure-Rust `netcdf-reader` crate: NetCDF-3 classic (CDF-1),
+//! 64-bit offset (CDF-2) and CDF-5, and NetCDF-4/HDF5 (contiguous or chunked, deflate,
+//! shuffle and fletcher32 filters). Only the root group is searched. Values are read
+//! in their stored type and promoted to `f64`; packing is applied here, not by the
+//! crate, so that the rules below are the ones used for every format.
 use super::cf_time::{calendar_supported, CfTimeUnits};
 use super::netcdf_reader::ForcingError;
 use crate::geo::Epoch;
-use netcdf::{AttributeValue, File, Variable};
+use netcdf_reader::{NcAttrValue, NcFile, NcSliceInfo, NcSliceInfoElem, NcType, NcVariable};
 use std::path::Path;
 
 pub(super) const CURRENT_U: Names = Names {
@@ -67,76 +73,120 @@ impl Names {
     }
 }
 
-pub(super) fn attr_string(var: &Variable, name: &str) -> Option<String> {
-    match var.attribute_value(name)?.ok()? {
-        AttributeValue::Str(s) => Some(s),
-        AttributeValue::Strs(v) => Some(v.join("")),
+pub(super) fn attr_string(var: &NcVariable, name: &str) -> Option<String> {
+    match &var.attribute(name)?.value {
+        NcAttrValue::Chars(s) => Some(s.trim_end_matches('\0').to_string()),
+        NcAttrValue::Strings(v) => Some(v.join("")),
         _ => None,
     }
 }
 
-pub(super) fn attr_f64(var: &Variable, name: &str) -> Option<f64> {
-    f64::try_from(var.attribute_value(name)?.ok()?).ok()
+pub(super) fn attr_f64(var: &NcVariable, name: &str) -> Option<f64> {
+    var.attribute(name)?.value.as_f64()
 }
 
-pub(super) fn attr_f64s(var: &Variable, name: &str) -> Vec<f64> {
-    match var.attribute_value(name).and_then(Result::ok) {
-        None => vec![],
-        Some(AttributeValue::Shorts(v)) => v.into_iter().map(f64::from).collect(),
-        Some(AttributeValue::Ints(v)) => v.into_iter().map(f64::from).collect(),
-        Some(AttributeValue::Floats(v)) => v.into_iter().map(f64::from).collect(),
-        Some(AttributeValue::Doubles(v)) => v,
-        Some(AttributeValue::Schars(v)) => v.into_iter().map(f64::from).collect(),
-        Some(AttributeValue::Uchars(v)) => v.into_iter().map(f64::from).collect(),
-        Some(a) => f64::try_from(a).ok().into_iter().collect(),
-    }
+pub(super) fn attr_f64s(var: &NcVariable, name: &str) -> Vec<f64> {
+    var.attribute(name)
+        .and_then(|a| a.value.as_f64_vec())
+        .unwrap_or_default()
 }
 
-pub(super) fn find<'f>(file: &'f File, n: &Names) -> Option<Variable<'f>> {
+fn dim_names(var: &NcVariable) -> Vec<String> {
+    var.dimensions().iter().map(|d| d.name.clone()).collect()
+}
+
+/// The root group's variables; a file whose variable list cannot be decoded has none
+/// (the caller then reports the quantity as missing, naming what the file has).
+fn variables(file: &NcFile) -> &[NcVariable] {
+    file.variables().unwrap_or(&[])
+}
+
+pub(super) fn find<'f>(file: &'f NcFile, n: &Names) -> Option<&'f NcVariable> {
+    let vars = variables(file);
     for sn in n.standard {
-        if let Some(v) = file
-            .variables()
+        if let Some(v) = vars
+            .iter()
             .find(|v| attr_string(v, "standard_name").as_deref() == Some(sn))
         {
             return Some(v);
         }
     }
-    n.names.iter().find_map(|name| {
-        file.variables()
-            .find(|v| v.name().eq_ignore_ascii_case(name))
-    })
+    n.names
+        .iter()
+        .find_map(|name| vars.iter().find(|v| v.name().eq_ignore_ascii_case(name)))
 }
 
 pub(super) fn require<'f>(
-    file: &'f File,
+    file: &'f NcFile,
     n: &Names,
     path: &Path,
-) -> Result<Variable<'f>, ForcingError> {
+) -> Result<&'f NcVariable, ForcingError> {
+    if let Err(source) = file.variables() {
+        return Err(ForcingError::Read {
+            path: path.into(),
+            variable: n.what.into(),
+            source,
+        });
+    }
     find(file, n).ok_or_else(|| ForcingError::MissingVariable {
         path: path.into(),
         what: n.what,
         tried: n.tried(),
-        present: file
-            .variables()
+        present: variables(file)
+            .iter()
             .map(|v| v.name())
             .collect::<Vec<_>>()
             .join(", "),
     })
 }
 
-pub(super) fn read_all(var: &Variable, path: &Path) -> Result<Vec<f64>, ForcingError> {
-    var.get_values::<f64, _>(..)
-        .map_err(|source| ForcingError::Read {
-            path: path.into(),
-            variable: var.name(),
-            source,
-        })
+fn read_error(var: &NcVariable, path: &Path, source: netcdf_reader::Error) -> ForcingError {
+    ForcingError::Read {
+        path: path.into(),
+        variable: var.name().into(),
+        source,
+    }
+}
+
+/// Values of a numeric variable as `f64`, row-major; `expect` is the element count
+/// the caller indexes (a mismatch is reported, never indexed out of bounds).
+fn checked(
+    var: &NcVariable,
+    path: &Path,
+    got: netcdf_reader::Result<Vec<f64>>,
+    expect: usize,
+) -> Result<Vec<f64>, ForcingError> {
+    let v = got.map_err(|e| read_error(var, path, e))?;
+    if v.len() != expect {
+        return Err(read_error(
+            var,
+            path,
+            netcdf_reader::Error::InvalidData(format!(
+                "{} values read where the dimensions give {expect}",
+                v.len()
+            )),
+        ));
+    }
+    Ok(v)
+}
+
+pub(super) fn read_all(
+    file: &NcFile,
+    var: &NcVariable,
+    path: &Path,
+) -> Result<Vec<f64>, ForcingError> {
+    let n: usize = var.dimensions().iter().map(|d| d.size as usize).product();
+    let got = file
+        .read_variable_as_f64(var.name())
+        .map(|a| a.iter().copied().collect());
+    checked(var, path, got, n)
 }
 
 /// A 1-D coordinate and the dimension it runs along. `along` is 0 for latitude of a
 /// 2-D `(y, x)` coordinate and 1 for longitude.
 pub(super) fn coordinate(
-    var: &Variable,
+    file: &NcFile,
+    var: &NcVariable,
     along: usize,
     path: &Path,
     what: &str,
@@ -147,11 +197,20 @@ pub(super) fn coordinate(
         what: format!("{what} `{}`", var.name()),
         reason,
     };
-    let all = read_all(var, path)?;
+    if dims.is_empty() || dims.len() > 2 {
+        return Err(err(format!(
+            "has {} dimensions; expected 1 or 2",
+            dims.len()
+        )));
+    }
+    if dims.iter().any(|d| d.size == 0) {
+        return Err(err("is empty".into()));
+    }
+    let all = read_all(file, var, path)?;
     match dims.len() {
-        1 => Ok((dims[0].name(), all)),
-        2 => {
-            let (ny, nx) = (dims[0].len(), dims[1].len());
+        1 => Ok((dims[0].name.clone(), all)),
+        _ => {
+            let (ny, nx) = (dims[0].size as usize, dims[1].size as usize);
             let line: Vec<f64> = if along == 0 {
                 (0..ny).map(|j| all[j * nx]).collect()
             } else {
@@ -167,21 +226,21 @@ pub(super) fn coordinate(
                     }
                 }
             }
-            Ok((dims[along].name(), line))
+            Ok((dims[along].name.clone(), line))
         }
-        n => Err(err(format!("has {n} dimensions; expected 1 or 2"))),
     }
 }
 
-/// Scenario seconds of the time coordinate.
+/// Scenario seconds of the time coordinate, and its dimension's name.
 pub(super) fn time_axis(
-    var: &Variable,
+    file: &NcFile,
+    var: &NcVariable,
     path: &Path,
     epoch: &Epoch,
-) -> Result<Vec<f64>, ForcingError> {
+) -> Result<(String, Vec<f64>), ForcingError> {
     let err = |reason: String| ForcingError::TimeAxis {
         path: path.into(),
-        variable: var.name(),
+        variable: var.name().into(),
         reason,
     };
     let units = attr_string(var, "units").ok_or_else(|| err("no `units` attribute".into()))?;
@@ -196,7 +255,7 @@ pub(super) fn time_axis(
     if var.dimensions().len() != 1 {
         return Err(err("is not one-dimensional".into()));
     }
-    let raw = read_all(var, path)?;
+    let raw = read_all(file, var, path)?;
     if raw.is_empty() {
         return Err(err("is empty".into()));
     }
@@ -212,17 +271,19 @@ pub(super) fn time_axis(
             raw[k]
         )));
     }
-    Ok(raw
+    let secs = raw
         .iter()
         .map(|&v| epoch.scenario_seconds(u.to_unix(v)))
-        .collect())
+        .collect();
+    Ok((var.dimensions()[0].name.clone(), secs))
 }
 
 /// Read `var` over time `k0..k0+n_t`, lat `j0..=j1`, lon `i0..=i1`, first level of any
 /// other dimension; unpack; NaN for missing. Output `[k][j][i]` padded to
 /// `(j1 − j0 + 2) × (i1 − i0 + 2)` (the padding, never weighted, is NaN).
 pub(super) fn read_block(
-    var: &Variable,
+    file: &NcFile,
+    var: &NcVariable,
     path: &Path,
     time: (&str, usize, usize),
     lat: (&str, usize, usize),
@@ -230,7 +291,7 @@ pub(super) fn read_block(
     notes: &mut Vec<String>,
 ) -> Result<Vec<f64>, ForcingError> {
     let dims = var.dimensions();
-    let names: Vec<String> = dims.iter().map(|d| d.name()).collect();
+    let names = dim_names(var);
     let pos = |d: &str| names.iter().position(|n| n == d);
     let (Some(pt), Some(pj), Some(pi)) = (pos(time.0), pos(lat.0), pos(lon.0)) else {
         return Err(ForcingError::Coordinate {
@@ -251,30 +312,41 @@ pub(super) fn read_block(
     (start[pj], count[pj]) = (lat.1, lat.2 - lat.1 + 1);
     (start[pi], count[pi]) = (lon.1, lon.2 - lon.1 + 1);
     for (k, d) in dims.iter().enumerate() {
+        if (start[k] + count[k]) as u64 > d.size {
+            return Err(ForcingError::Coordinate {
+                path: path.into(),
+                what: format!("`{}`", var.name()),
+                reason: format!(
+                    "dimension `{}` has length {}, shorter than its coordinate variable",
+                    d.name, d.size
+                ),
+            });
+        }
         if k != pt && k != pj && k != pi {
-            if d.len() == 0 {
-                return Err(ForcingError::Coordinate {
-                    path: path.into(),
-                    what: format!("`{}`", var.name()),
-                    reason: format!("dimension `{}` is empty", d.name()),
-                });
-            }
             notes.push(format!(
                 "{}: `{}` has dimension `{}` of length {}; the first level is taken",
                 path.display(),
                 var.name(),
-                d.name(),
-                d.len()
+                d.name,
+                d.size
             ));
         }
     }
-    let raw = var
-        .get_values::<f64, _>((start.clone(), count.clone()))
-        .map_err(|source| ForcingError::Read {
-            path: path.into(),
-            variable: var.name(),
-            source,
-        })?;
+    let selection = NcSliceInfo {
+        selections: start
+            .iter()
+            .zip(&count)
+            .map(|(&s, &c)| NcSliceInfoElem::Slice {
+                start: s as u64,
+                end: (s + c) as u64,
+                step: 1,
+            })
+            .collect(),
+    };
+    let got = file
+        .read_variable_slice_as_f64(var.name(), &selection)
+        .map(|a| a.iter().copied().collect());
+    let raw = checked(var, path, got, count.iter().product())?;
     let scale = attr_f64(var, "scale_factor").unwrap_or(1.0);
     let offset = attr_f64(var, "add_offset").unwrap_or(0.0);
     let mut fills = attr_f64s(var, "_FillValue");
@@ -305,14 +377,12 @@ pub(super) fn read_block(
 }
 
 /// The NetCDF default fill of the variable's type (used when it has no `_FillValue`).
-pub(super) fn default_fill(var: &Variable) -> Option<f64> {
-    use netcdf::types::{FloatType, IntType, NcVariableType as T};
-    Some(match var.vartype() {
-        T::Float(FloatType::F32) => 9.969_209_968_386_869e36,
-        T::Float(FloatType::F64) => 9.969_209_968_386_869e36,
-        T::Int(IntType::I16) => -32767.0,
-        T::Int(IntType::I32) => -2_147_483_647.0,
-        T::Int(IntType::I8) => -127.0,
+pub(super) fn default_fill(var: &NcVariable) -> Option<f64> {
+    Some(match var.dtype() {
+        NcType::Float | NcType::Double => 9.969_209_968_386_869e36,
+        NcType::Short => -32767.0,
+        NcType::Int => -2_147_483_647.0,
+        NcType::Byte => -127.0,
         _ => return None,
     })
 }

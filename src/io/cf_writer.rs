@@ -1,4 +1,5 @@
-//! Results as CF-1.8 NetCDF-4.
+//! Results as CF-1.8 NetCDF (NetCDF-3 64-bit offset, written in pure Rust by
+//! [`super::nc_out`]).
 //!
 //! **Estimate** ([`write_estimate_netcdf`]): dimensions `time, y, x` over the interior
 //! nodes (`x_m = m h`, `y_n = n h`); coordinate variables `time` (`seconds since
@@ -19,10 +20,10 @@
 //!
 //! Both are written to a temporary name and renamed, so a failure leaves no file.
 pub use super::current_writer::CfWriteError;
-use super::current_writer::{write_netcdf_atomic, FLOAT_FILL};
+use super::current_writer::FLOAT_FILL;
+use super::nc_out::{write_netcdf_atomic, NcError, NcOut};
 use crate::geo::{Epoch, LocalFrame};
 use crate::grid::Grid;
-use netcdf::FileMut;
 use std::path::Path;
 
 /// Descriptive metadata of an output file.
@@ -65,7 +66,7 @@ fn now_iso() -> String {
     Epoch { unix_seconds: s }.to_iso8601()
 }
 
-fn globals(f: &mut FileMut, meta: &CfMetadata, frame: &LocalFrame) -> Result<(), netcdf::Error> {
+fn globals(f: &mut NcOut, meta: &CfMetadata, frame: &LocalFrame) -> Result<(), NcError> {
     f.add_attribute("Conventions", "CF-1.8")?;
     f.add_attribute("title", meta.title)?;
     f.add_attribute(
@@ -82,12 +83,7 @@ fn globals(f: &mut FileMut, meta: &CfMetadata, frame: &LocalFrame) -> Result<(),
     Ok(())
 }
 
-fn time_var(
-    f: &mut FileMut,
-    dims: &[&str],
-    epoch: &Epoch,
-    times: &[f64],
-) -> Result<(), netcdf::Error> {
+fn time_var(f: &mut NcOut, dims: &[&str], epoch: &Epoch, times: &[f64]) -> Result<(), NcError> {
     let mut t = f.add_variable::<f64>("time", dims)?;
     if dims.len() > 1 {
         t.set_fill_value(FLOAT_FILL)?;
@@ -97,7 +93,7 @@ fn time_var(
     t.put_attribute("units", format!("seconds since {}", epoch.to_cf_string()))?;
     t.put_attribute("calendar", "standard")?;
     t.put_attribute("axis", "T")?;
-    t.put_values(times, ..)?;
+    t.put_values(times)?;
     Ok(())
 }
 
@@ -173,7 +169,7 @@ pub fn write_estimate_netcdf<S: AsRef<[f64]>>(
             )?;
             c.put_attribute("units", "m")?;
             c.put_attribute("axis", axis)?;
-            c.put_values(vals, ..)?;
+            c.put_values(vals)?;
         }
         for (name, sn, units, vals) in [
             ("lat", "latitude", "degrees_north", &lat),
@@ -182,7 +178,7 @@ pub fn write_estimate_netcdf<S: AsRef<[f64]>>(
             let mut c = f.add_variable::<f64>(name, &["y", "x"])?;
             c.put_attribute("standard_name", sn)?;
             c.put_attribute("units", units)?;
-            c.put_values(vals, ..)?;
+            c.put_values(vals)?;
         }
         if with_crs {
             let mut c = f.add_variable::<i32>("crs", &[])?;
@@ -193,7 +189,7 @@ pub fn write_estimate_netcdf<S: AsRef<[f64]>>(
             c.put_attribute("false_northing", 0.0)?;
             c.put_attribute("semi_major_axis", 6_378_137.0)?;
             c.put_attribute("inverse_flattening", 298.257_223_563)?;
-            c.put_values(&[0i32], ..)?;
+            c.put_values(&[0i32])?;
         }
         let vars = [
             (
@@ -219,7 +215,7 @@ pub fn write_estimate_netcdf<S: AsRef<[f64]>>(
             if with_crs {
                 v.put_attribute("grid_mapping", "crs")?;
             }
-            v.put_values(vals, ..)?;
+            v.put_values(vals)?;
         }
         Ok(())
     })
@@ -265,7 +261,7 @@ pub fn write_tracks_netcdf(
         let mut id = f.add_variable::<i32>("trajectory", &["trajectory"])?;
         id.put_attribute("cf_role", "trajectory_id")?;
         id.put_attribute("long_name", "UAV index")?;
-        id.put_values(&ids, ..)?;
+        id.put_values(&ids)?;
         time_var(f, &["trajectory", "obs"], epoch, &time)?;
         for (name, sn, units, vals) in [
             ("lat", "latitude", "degrees_north", &lat),
@@ -275,7 +271,7 @@ pub fn write_tracks_netcdf(
             c.set_fill_value(FLOAT_FILL)?;
             c.put_attribute("standard_name", sn)?;
             c.put_attribute("units", units)?;
-            c.put_values(vals, ..)?;
+            c.put_values(vals)?;
         }
         for (name, vals) in [("x", &xs), ("y", &ys)] {
             let mut c = f.add_variable::<f64>(name, &["trajectory", "obs"])?;
@@ -286,7 +282,7 @@ pub fn write_tracks_netcdf(
             )?;
             c.put_attribute("units", "m")?;
             c.put_attribute("coordinates", "time lat lon")?;
-            c.put_values(vals, ..)?;
+            c.put_values(vals)?;
         }
         Ok(())
     })

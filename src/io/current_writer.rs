@@ -4,12 +4,12 @@
 //! `uo`/`vo` (`eastward_/northward_sea_water_velocity`, `m s-1`) or `u10`/`v10`
 //! (`eastward_/northward_wind`), packed as `i16` with `scale_factor`, `add_offset` and
 //! `_FillValue = −32767` ([`Packing::I16`]) or plain `f32` ([`Packing::F32`]).
-//! NaN in the input is written as the fill value. Used by the tests and by the example
+//! NaN in the input is written as the fill value. The file is NetCDF-3 64-bit offset,
+//! written in pure Rust ([`super::nc_out`]). Used by the tests and by the example
 //! generator; [`super::netcdf_reader`] reads it back.
-use super::atomic::temp_path;
+use super::nc_out::write_netcdf_atomic;
 use crate::geo::{Epoch, LocalFrame};
 use crate::process::FlowField;
-use netcdf::FileMut;
 use std::path::{Path, PathBuf};
 
 /// Fill value of packed `i16` data (the NetCDF default short fill).
@@ -66,41 +66,15 @@ pub enum CfWriteError {
     #[error("cannot write {path}: {source}")]
     Netcdf {
         path: PathBuf,
-        source: netcdf::Error,
+        source: netcdf_writer::Error,
     },
-    #[error("cannot move {path} into place: {source}")]
+    #[error("cannot move {path} into place (or write its temporary file): {source}")]
     Io {
         path: PathBuf,
         source: std::io::Error,
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
-}
-
-/// Create `path` through a temporary file: `build` fills it, then it is closed and
-/// renamed; on any failure the temporary file is removed and `path` left untouched.
-pub(crate) fn write_netcdf_atomic(
-    path: &Path,
-    build: impl FnOnce(&mut FileMut) -> Result<(), netcdf::Error>,
-) -> Result<(), CfWriteError> {
-    let tmp = temp_path(path);
-    let nc_err = |source| CfWriteError::Netcdf {
-        path: path.into(),
-        source,
-    };
-    let result = (|| {
-        let mut f = netcdf::create(&tmp).map_err(nc_err)?;
-        build(&mut f).map_err(nc_err)?;
-        f.close().map_err(nc_err)?;
-        std::fs::rename(&tmp, path).map_err(|source| CfWriteError::Io {
-            path: path.into(),
-            source,
-        })
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 /// Packing that maps the finite range of `data` into ±32000.
@@ -215,7 +189,7 @@ pub fn write_vector_netcdf(
             dv.put_attribute("standard_name", "depth")?;
             dv.put_attribute("units", "m")?;
             dv.put_attribute("positive", "down")?;
-            dv.put_values(&[d], ..)?;
+            dv.put_values(&[d])?;
             dims.push("depth");
         }
         dims.extend(["lat", "lon"]);
@@ -227,7 +201,7 @@ pub fn write_vector_netcdf(
         t.put_attribute("units", g.time_units.as_str())?;
         t.put_attribute("calendar", "standard")?;
         t.put_attribute("axis", "T")?;
-        t.put_values(&g.time, ..)?;
+        t.put_values(&g.time)?;
         for (name, sn, units, axis, vals) in [
             ("lat", "latitude", "degrees_north", "Y", &g.lat),
             ("lon", "longitude", "degrees_east", "X", &g.lon),
@@ -236,7 +210,7 @@ pub fn write_vector_netcdf(
             c.put_attribute("standard_name", sn)?;
             c.put_attribute("units", units)?;
             c.put_attribute("axis", axis)?;
-            c.put_values(vals, ..)?;
+            c.put_values(vals)?;
         }
         for k in 0..2 {
             let data = if k == 0 { &g.u } else { &g.v };
@@ -263,7 +237,7 @@ pub fn write_vector_netcdf(
                             }
                         })
                         .collect();
-                    var.put_values(&raw, ..)?;
+                    var.put_values(&raw)?;
                 }
                 Packing::F32 => {
                     let mut var = f.add_variable::<f32>(names[k], &dims)?;
@@ -281,7 +255,7 @@ pub fn write_vector_netcdf(
                             }
                         })
                         .collect();
-                    var.put_values(&raw, ..)?;
+                    var.put_values(&raw)?;
                 }
             }
         }

@@ -2,6 +2,9 @@
 //!
 //! - [`ais`]: a source track from a CSV of AIS positions.
 //! - [`mission`]: UAV missions as QGroundControl `.plan`, `QGC WPL 110` and GeoJSON.
+//! The NetCDF modules are pure Rust (the `netcdf-reader` and `netcdf-writer` crates;
+//! no libnetcdf or HDF5 library is linked):
+//!
 //! - `netcdf_reader` (feature `netcdf`): currents and wind from CF-NetCDF, resampled
 //!   onto a [`crate::process::GriddedFlow`] in the local frame.
 //! - `current_writer` (feature `netcdf`): a CF current/wind file (tests, examples).
@@ -23,6 +26,8 @@ mod cf_vars;
 pub mod cf_writer;
 #[cfg(feature = "netcdf")]
 pub mod current_writer;
+#[cfg(feature = "netcdf")]
+mod nc_out;
 #[cfg(feature = "netcdf")]
 pub mod netcdf_reader;
 

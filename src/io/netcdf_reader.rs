@@ -2,6 +2,11 @@
 //! publish them (NetCDF-3/4, a regular or at least monotonic lat/lon grid, a time axis),
 //! resampled onto a [`GriddedFlow`] in grid metres and scenario seconds.
 //!
+//! **Formats**, read in pure Rust (no libnetcdf, no HDF5 library): NetCDF-3 classic
+//! (magic `CDF\x01`), 64-bit offset (`CDF\x02`) and CDF-5 (`CDF\x05`), and NetCDF-4
+//! (an HDF5 file, magic `\x89HDF\r\n\x1a\n`) with contiguous or chunked storage and
+//! the deflate (zlib), shuffle and fletcher32 filters that NetCDF-4 writers use.
+//!
 //! **Variables** are found by `standard_name` first, then by name (case-insensitive):
 //!
 //! | what           | standard_name                                                      | names                                        |
@@ -91,13 +96,13 @@ pub enum ForcingError {
     #[error("cannot open {path}: {source}")]
     Open {
         path: PathBuf,
-        source: netcdf::Error,
+        source: netcdf_reader::Error,
     },
     #[error("{path}: cannot read `{variable}`: {source}")]
     Read {
         path: PathBuf,
         variable: String,
-        source: netcdf::Error,
+        source: netcdf_reader::Error,
     },
     #[error("{path}: no {what} variable (tried {tried}); the file has: {present}")]
     MissingVariable {
@@ -228,7 +233,7 @@ fn load(
     nodes: &mut [NodeWeights],
     notes: &mut Vec<String>,
 ) -> Result<Loaded, ForcingError> {
-    let file = netcdf::open(path).map_err(|source| ForcingError::Open {
+    let file = netcdf_reader::NcFile::open(path).map_err(|source| ForcingError::Open {
         path: path.into(),
         source,
     })?;
@@ -237,9 +242,8 @@ fn load(
     let latv = require(&file, &LAT, path)?;
     let lonv = require(&file, &LON, path)?;
     let timev = require(&file, &TIME, path)?;
-    let (lat_dim, lat) = coordinate(&latv, 0, path, "latitude")?;
-    let (lon_dim, lon) = coordinate(&lonv, 1, path, "longitude")?;
-    let time_dim = timev.dimensions()[0].name();
+    let (lat_dim, lat) = coordinate(&file, latv, 0, path, "latitude")?;
+    let (lon_dim, lon) = coordinate(&file, lonv, 1, path, "longitude")?;
     let bad_coord = |what: &str, reason: &str| ForcingError::Coordinate {
         path: path.into(),
         what: what.into(),
@@ -249,7 +253,7 @@ fn load(
         .ok_or_else(|| bad_coord("latitude", "not strictly monotonic or not finite"))?;
     let lon = MonoAxis::new(unwrap_lon(lon))
         .ok_or_else(|| bad_coord("longitude", "not strictly monotonic or not finite"))?;
-    let times = time_axis(&timev, path, &req.epoch)?;
+    let (time_dim, times) = time_axis(&file, timev, path, &req.epoch)?;
 
     // Area: each node's longitude is taken to the representative nearest the file's.
     let (lo0, lo1) = (lon.min(), lon.max());
@@ -335,8 +339,9 @@ fn load(
     }
 
     let mut data = [Vec::new(), Vec::new()];
-    for (slot, var) in data.iter_mut().zip([&uvar, &vvar]) {
+    for (slot, var) in data.iter_mut().zip([uvar, vvar]) {
         *slot = read_block(
+            &file,
             var,
             path,
             (&time_dim, k0, n_t),
@@ -367,7 +372,7 @@ fn load(
             v,
         },
         label: path.display().to_string(),
-        names: [uvar.name(), vvar.name()],
+        names: [uvar.name().to_string(), vvar.name().to_string()],
     })
 }
 
