@@ -2,6 +2,7 @@
 //!
 //! - [`ais`]: a source track from a CSV of AIS positions.
 //! - [`mission`]: UAV missions as QGroundControl `.plan`, `QGC WPL 110` and GeoJSON.
+//!
 //! The NetCDF modules are pure Rust (the `netcdf-reader` and `netcdf-writer` crates;
 //! no libnetcdf or HDF5 library is linked):
 //!
@@ -10,6 +11,7 @@
 //! - `current_writer` (feature `netcdf`): a CF current/wind file (tests, examples).
 //! - `cf_writer` (feature `netcdf`): the estimate and its standard error, and the UAV
 //!   tracks, as CF-1.8 NetCDF.
+//! - `nc_out` (feature `netcdf`): the NetCDF-3 64-bit offset encoder both writers use.
 //!
 //! Every file is written to a temporary name in its folder and renamed into place, so
 //! a failure leaves no half-written file.
