@@ -2,6 +2,13 @@
 //! area `(m, n)`, `m = 1..N_x/γ_xy`, `n = 1..N_y/γ_xy` (all indices 1-based, as in the
 //! paper and `PAPER-SCENARIO.md` §8).
 use std::io::{BufRead, Write};
+use std::path::Path;
+
+use crate::io::csv_table::{CsvError, CsvText, Sci, Shortest, Table};
+
+/// The largest `|U|` [`CostMap::read_csv`] accepts: a plan sums at most a few thousand
+/// costs, far from overflowing `f64` (about 1.8e308).
+pub const MAX_ABS_COST: f64 = 1e150;
 
 /// An area index `(m, n)`, both 1-based.
 pub type Area = (usize, usize);
@@ -124,91 +131,97 @@ impl CostMap {
         CostMap { values, ..*self }
     }
 
-    /// Write as CSV `k,m,n,U` (the planner's input format). `x, y` columns are added by
-    /// [`CostMap::write_csv_with_centres`].
+    /// Write as CSV `k,m,n,U` (the planner's input format), `U` in `{:e}` notation.
+    /// `x, y` columns are added by [`CostMap::write_csv_with_centres`].
     pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
-        writeln!(w, "k,m,n,U")?;
-        for k in 1..=self.steps {
-            for n in 1..=self.ny {
-                for m in 1..=self.nx {
-                    writeln!(w, "{k},{m},{n},{:e}", self.get(k, m, n))?;
-                }
-            }
+        let mut t = CsvText::new(["k", "m", "n", "U"]);
+        for (k, m, n) in self.indices() {
+            t.row(&(k, m, n, Sci(self.get(k, m, n))))
+                .map_err(std::io::Error::other)?;
         }
-        Ok(())
+        w.write_all(t.finish().as_bytes())
     }
 
     /// Write as CSV `k,m,n,x,y,U` with area centres `Q_mn = (D_xy m, D_xy n)` in metres.
     pub fn write_csv_with_centres<W: Write>(&self, mut w: W, d_xy: f64) -> std::io::Result<()> {
-        writeln!(w, "k,m,n,x,y,U")?;
-        for k in 1..=self.steps {
-            for n in 1..=self.ny {
-                for m in 1..=self.nx {
-                    let (x, y) = (d_xy * m as f64, d_xy * n as f64);
-                    writeln!(w, "{k},{m},{n},{x},{y},{:e}", self.get(k, m, n))?;
-                }
-            }
+        let mut t = CsvText::new(["k", "m", "n", "x", "y", "U"]);
+        for (k, m, n) in self.indices() {
+            let (x, y) = (Shortest(d_xy * m as f64), Shortest(d_xy * n as f64));
+            t.row(&(k, m, n, x, y, Sci(self.get(k, m, n))))
+                .map_err(std::io::Error::other)?;
         }
-        Ok(())
+        w.write_all(t.finish().as_bytes())
+    }
+
+    /// `(k, m, n)` in file order: `k` slowest, then `n`, then `m`.
+    fn indices(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        (1..=self.steps).flat_map(move |k| {
+            (1..=self.ny).flat_map(move |n| (1..=self.nx).map(move |m| (k, m, n)))
+        })
     }
 
     /// Read a CSV with a header naming at least `k`, `m`, `n` and `U` (other columns,
-    /// such as `x, y`, are ignored). The shape is the largest index seen in each column;
+    /// such as `x, y`, are ignored; quoted fields, a byte-order mark, CRLF line ends and
+    /// empty lines are allowed). The shape is the largest index seen in each column;
     /// every `(k, m, n)` must appear exactly once.
-    pub fn read_csv<R: BufRead>(r: R) -> Result<CostMap, CostMapError> {
-        let mut lines = r.lines().enumerate();
-        let (_, header) = lines.next().ok_or_else(|| CostMapError::Parse {
-            line: 1,
-            reason: "empty file".into(),
-        })?;
-        let header = header?;
-        let cols: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-        let find = |name: &str| {
-            cols.iter()
-                .position(|c| c == name)
-                .ok_or_else(|| CostMapError::Parse {
-                    line: 1,
-                    reason: format!("header `{header}` has no column `{name}` (expected k,m,n,U)"),
-                })
+    ///
+    /// `U` must be finite with `|U| ≤ 1e150` ([`MAX_ABS_COST`]), so that the sum of the
+    /// costs along any plan stays finite; otherwise the error names the line. Negative
+    /// costs are allowed: the planner normalises the map affinely
+    /// ([`CostMap::normalized`]), so adding a constant to every `U` does not change the
+    /// plan.
+    pub fn read_csv<R: BufRead>(mut r: R) -> Result<CostMap, CostMapError> {
+        let mut text = String::new();
+        r.read_to_string(&mut text)?;
+        let parse_err = |e: CsvError| CostMapError::Parse {
+            line: e.line.unwrap_or(1) as usize,
+            reason: match e.column {
+                Some(c) => format!("column `{c}`: {}", e.reason),
+                None => e.reason,
+            },
         };
-        let (ik, im, in_, iu) = (find("k")?, find("m")?, find("n")?, find("U")?);
-        let mut rows = Vec::new();
-        for (i, line) in lines {
-            let line = line?;
-            if line.trim().is_empty() {
-                continue;
-            }
-            let lineno = i + 1;
-            let f: Vec<&str> = line.split(',').map(str::trim).collect();
-            let get = |j: usize, name: &str| -> Result<&str, CostMapError> {
-                f.get(j).copied().ok_or_else(|| CostMapError::Parse {
-                    line: lineno,
-                    reason: format!("missing column `{name}`"),
-                })
-            };
-            let idx = |j: usize, name: &str| -> Result<usize, CostMapError> {
-                let s = get(j, name)?;
-                match s.parse::<usize>() {
-                    Ok(v) if v >= 1 => Ok(v),
-                    _ => Err(CostMapError::Parse {
-                        line: lineno,
-                        reason: format!("`{name}` = `{s}` is not a 1-based index"),
-                    }),
-                }
-            };
-            let (k, m, n) = (idx(ik, "k")?, idx(im, "m")?, idx(in_, "n")?);
-            let s = get(iu, "U")?;
-            let u: f64 = s.parse().map_err(|_| CostMapError::Parse {
-                line: lineno,
-                reason: format!("`U` = `{s}` is not a number"),
-            })?;
-            if u.is_nan() {
+        let table = Table::parse(&text, Path::new("cost map"), true).map_err(parse_err)?;
+        for name in ["k", "m", "n", "U"] {
+            if !table.headers.iter().any(|h| h == name) {
+                let header: Vec<&str> = table.headers.iter().collect();
                 return Err(CostMapError::Parse {
-                    line: lineno,
-                    reason: "`U` is NaN".into(),
+                    line: 1,
+                    reason: format!(
+                        "header `{}` has no column `{name}` (expected k,m,n,U)",
+                        header.join(",")
+                    ),
                 });
             }
-            rows.push((lineno, k, m, n, u));
+        }
+        #[derive(serde::Deserialize)]
+        #[allow(non_snake_case)]
+        struct Row {
+            k: usize,
+            m: usize,
+            n: usize,
+            U: f64,
+        }
+        let mut rows = Vec::new();
+        for (line, r) in table.deserialize::<Row>().map_err(parse_err)? {
+            let lineno = line as usize;
+            for (name, v) in [("k", r.k), ("m", r.m), ("n", r.n)] {
+                if v == 0 {
+                    return Err(CostMapError::Parse {
+                        line: lineno,
+                        reason: format!("column `{name}`: `0` is not a 1-based index"),
+                    });
+                }
+            }
+            if !(r.U.is_finite() && r.U.abs() <= MAX_ABS_COST) {
+                return Err(CostMapError::Parse {
+                    line: lineno,
+                    reason: format!(
+                        "column `U`: {} is not a finite cost of magnitude at most 1e150",
+                        r.U
+                    ),
+                });
+            }
+            rows.push((lineno, r.k, r.m, r.n, r.U));
         }
         if rows.is_empty() {
             return Err(CostMapError::Shape("no data rows".into()));
@@ -262,6 +275,63 @@ mod tests {
         for w in n.values().windows(2) {
             assert!(w[0] < w[1]);
         }
+    }
+
+    #[test]
+    fn csv_writers_keep_their_format() {
+        let mut c = CostMap::new(1, 2, 1);
+        c.values = vec![0.5, -1250.0];
+        let mut buf = Vec::new();
+        c.write_csv(&mut buf).unwrap();
+        assert_eq!(
+            String::from_utf8(buf).unwrap(),
+            "k,m,n,U\n1,1,1,5e-1\n1,2,1,-1.25e3\n"
+        );
+        let mut buf = Vec::new();
+        c.write_csv_with_centres(&mut buf, 62.5).unwrap();
+        assert_eq!(
+            String::from_utf8(buf).unwrap(),
+            "k,m,n,x,y,U\n1,1,1,62.5,62.5,5e-1\n1,2,1,125,62.5,-1.25e3\n"
+        );
+    }
+
+    #[test]
+    fn csv_reads_quotes_bom_crlf_and_other_columns() {
+        let text = "\u{feff}\"k\",m,n,note,U\r\n1,1,1,\"a, b\",-2\r\n1,2,1,\"two\r\nlines\",3e2\r\n\r\n\r\n";
+        let c = CostMap::read_csv(text.as_bytes()).unwrap();
+        assert_eq!((c.steps, c.nx, c.ny), (1, 2, 1));
+        // Negative costs are allowed (the planner normalises affinely).
+        assert_eq!(c.values(), [-2.0, 300.0]);
+    }
+
+    #[test]
+    fn csv_refuses_costs_that_are_not_finite_or_too_large() {
+        for (u, ok) in [
+            ("NaN", false),
+            ("inf", false),
+            ("-inf", false),
+            ("1.0000001e150", false),
+            ("-2e150", false),
+            ("1e150", true),
+            ("-1e150", true),
+        ] {
+            let text = format!("k,m,n,U\n1,1,1,0\n1,2,1,{u}\n");
+            match CostMap::read_csv(text.as_bytes()) {
+                Ok(c) => assert!(ok, "{u} accepted: {:?}", c.values()),
+                Err(e) => {
+                    assert!(!ok, "{u}: {e}");
+                    let e = e.to_string();
+                    assert!(e.starts_with("cost map line 3: column `U`:"), "{e}");
+                }
+            }
+        }
+        let e = CostMap::read_csv("k,m,n,U\n1,1,x,0\n".as_bytes()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "cost map line 2: column `n`: `x` is not a whole number (or out of range)"
+        );
+        let e = CostMap::read_csv("k,m,U\n1,1,0\n".as_bytes()).unwrap_err();
+        assert!(e.to_string().contains("no column `n`"), "{e}");
     }
 
     #[test]

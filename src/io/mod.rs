@@ -13,6 +13,7 @@
 pub mod ais;
 mod atomic;
 mod cf_time;
+pub mod csv_table;
 pub mod mission;
 #[cfg_attr(not(feature = "netcdf"), allow(dead_code))]
 mod resample;
