@@ -116,7 +116,9 @@ enum Command {
         /// (default: the scenario's `strategies.run`).
         #[arg(long)]
         strategies: Option<String>,
-        /// Run only slice I of N of the sorted (strategy, seed) list, e.g. `2/8`.
+        /// Run only slice I of N of the sorted (strategy, seed) list, e.g. `2/8`. Without
+        /// it, in a Slurm job array (`--array=0-(N-1)`), the task's shard:
+        /// I = SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN + 1 of N = SLURM_ARRAY_TASK_COUNT.
         #[arg(long, value_parser = |s: &str| app::parse_shard(s).map_err(|e| e.to_string()))]
         shard: Option<(usize, usize)>,
         /// Perturb each UAV's start by up to this many metres per seed.
@@ -185,12 +187,8 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             let k = kinds(&strategies, &s)?;
             let t = std::time::Instant::now();
             let runs = app::compare(&s, &out, &k, !cli.quiet)?;
-            print!("{}", app::summary_table(&runs));
-            println!(
-                "wall time {:.1} s; outputs in {}",
-                t.elapsed().as_secs_f64(),
-                out.display()
-            );
+            let wall = t.elapsed().as_secs_f64();
+            print!("{}", app::finished_report(&runs, wall, &out));
         }
         Command::Plan {
             cost,
@@ -290,6 +288,17 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             out,
         } => {
             let s = Scenario::load(&scenario)?;
+            // Without --shard, a Slurm array task runs its own shard.
+            let shard = match shard {
+                Some(sh) => Some(sh),
+                None => {
+                    let sh = app::shard_from_env()?;
+                    if let Some((i, n)) = sh {
+                        eprintln!("sweep: shard {i}/{n} from the Slurm array task");
+                    }
+                    sh
+                }
+            };
             let variants = match strategies {
                 Some(list) => app::parse_variants(&list)?,
                 None => Vec::new(),
@@ -321,18 +330,15 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             let mut s = Scenario::load(&scenario)?;
             s.strategies.write_cost_maps |= cost_maps;
             let k = kinds(&[strategy], &s)?;
-            if s.geo.is_some() {
+            let t = std::time::Instant::now();
+            let runs = if s.geo.is_some() {
                 // Georeferenced: also CF NetCDF estimates and tracks, and the missions.
-                let files = app::run_geo(&s, k[0], &out, !cli.quiet)?;
-                println!("wrote {} files under {}", files.len(), out.display());
-                if let Ok(text) = std::fs::read_to_string(out.join("summary.json")) {
-                    println!("{text}");
-                }
+                vec![app::run_geo_report(&s, k[0], &out, !cli.quiet)?.0]
             } else {
-                let runs = app::compare(&s, &out, &k, !cli.quiet)?;
-                print!("{}", app::summary_table(&runs));
-                println!("outputs in {}", out.display());
-            }
+                app::compare(&s, &out, &k, !cli.quiet)?
+            };
+            let wall = t.elapsed().as_secs_f64();
+            print!("{}", app::finished_report(&runs, wall, &out));
         }
     }
     Ok(())

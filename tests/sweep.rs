@@ -232,13 +232,17 @@ fn names_shards_and_intervals_parse_and_compute() {
     for bad in ["0/3", "4/3", "3", "a/b"] {
         assert!(parse_shard(bad).is_err(), "{bad}");
     }
-    assert_eq!(t975(19), 2.093);
-    assert!((t975(1000) - 1.962).abs() < 2e-3);
+    // Published t-table values, to the 4 decimals tables give (hence 5e-5).
+    assert!((t975(19) - 2.0930).abs() < 5e-5, "{}", t975(19));
+    assert!((t975(1000) - 1.9623).abs() < 5e-5, "{}", t975(1000));
     let st = stat(&[1.0, 2.0, 3.0, 4.0]);
     assert!((st.mean - 2.5).abs() < 1e-15);
     assert!((st.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
-    let half = 3.182 * st.std / 2.0;
+    // n = 4: t₀.₉₇₅(3) = 3.1824 (table); the interval is x̄ ± t s/√n.
+    assert!((st.t_quantile - 3.1824).abs() < 5e-5, "{}", st.t_quantile);
+    let half = st.t_quantile * st.std / 2.0;
     assert!((st.ci95_high - 2.5 - half).abs() < 1e-12);
+    assert!((2.5 - st.ci95_low - half).abs() < 1e-12);
 }
 
 /// The measurement behind RESULTS.md. Run with

@@ -295,8 +295,23 @@ pub fn write_outputs(
     Ok(files)
 }
 
-/// The summary as a fixed-width table.
+/// The summary as a fixed-width table, one row per run.
 pub fn summary_table(runs: &[StrategyRun]) -> String {
+    summary_table_of(runs.iter().map(|r| (r.name.as_str(), &r.summary)))
+}
+
+/// What `compare` and `run` print when they are done: the [`summary_table`], the wall
+/// time and the folder of the outputs.
+pub fn finished_report(runs: &[StrategyRun], wall_seconds: f64, out: &Path) -> String {
+    format!(
+        "{}wall time {wall_seconds:.1} s; outputs in {}\n",
+        summary_table(runs),
+        out.display()
+    )
+}
+
+/// [`summary_table`] of `(strategy name, summary)` pairs.
+pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSummary)>) -> String {
     let mut t = format!(
         "{:<12} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11} {:>11} {:>8}\n",
         "strategy",
@@ -310,11 +325,10 @@ pub fn summary_table(runs: &[StrategyRun]) -> String {
         "wall s"
     );
     let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
-    for r in runs {
-        let s = &r.summary;
+    for (name, s) in runs {
         t.push_str(&format!(
             "{:<12} {:>12.4e} {:>12.4e} {:>12.4e} {:>11} {:>11} {:>11} {:>11} {:>8.2}\n",
-            r.name,
+            name,
             s.theta_error_integral,
             s.concentration_error_integral,
             s.chi3_error_integral,

@@ -167,6 +167,16 @@ pub fn run_geo(
     out: &Path,
     show_progress: bool,
 ) -> Result<Vec<PathBuf>, AppError> {
+    run_geo_report(s, kind, out, show_progress).map(|(_, files)| files)
+}
+
+/// [`run_geo`], also returning the run (for its summary, as `compare` prints it).
+pub fn run_geo_report(
+    s: &Scenario,
+    kind: StrategyKind,
+    out: &Path,
+    show_progress: bool,
+) -> Result<(StrategyRun, Vec<PathBuf>), AppError> {
     super::ensure_dir(out)?;
     let mut strategy = build_strategy(s, kind, 0)?;
     let mut col = Collector::for_scenario(s);
@@ -189,6 +199,7 @@ pub fn run_geo(
         collected: col,
     }];
     let mut files = write_outputs(s, out, &runs)?;
+    let [run] = runs;
     if let Some(g) = &s.geo {
         let dir = out.join(&name);
         if cfg!(feature = "netcdf") && g.start_time.is_some() {
@@ -205,5 +216,5 @@ pub fn run_geo(
             &s.mission.settings(),
         )?);
     }
-    Ok(files)
+    Ok((run, files))
 }

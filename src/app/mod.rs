@@ -9,15 +9,21 @@ mod export;
 mod geo_example;
 mod simulate;
 mod sweep;
+mod sweep_csv;
+mod sweep_plot;
+mod sweep_shard;
+mod sweep_stats;
 mod sweep_summary;
+mod sweep_variant;
 
 pub use bench::{bench_compare, bench_sweep, scaled_scenario, BenchRow, Spread};
 pub use collect::Collector;
 pub use compare::{
-    build_strategy, compare, run_one, summary_table, write_outputs, StrategyRun, SummaryDoc, FRAME,
+    build_strategy, compare, finished_report, run_one, summary_table, summary_table_of,
+    write_outputs, StrategyRun, SummaryDoc, FRAME,
 };
 pub use error::AppError;
-pub use estimates::{run_geo, write_estimates, EstimateRecorder};
+pub use estimates::{run_geo, run_geo_report, write_estimates, EstimateRecorder};
 pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
 pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
@@ -25,11 +31,14 @@ pub use geo_example::{
 };
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{
-    measure_name, merge_shards, parse_shard, parse_variants, runs_csv, stat, summarise, sweep,
-    t975, variant_scenario, Stat, SweepOptions, SweepReport, SweepRow, SweepStats, TimingRow,
-    Variant, ALL_MEASURES, BOX_METRICS, METRICS,
+    merge_shards, sweep, variant_scenario, SweepOptions, SweepReport, SweepRow, SweepStats,
+    TimingRow, BOX_METRICS, METRICS,
 };
+pub use sweep_csv::runs_csv;
+pub use sweep_shard::{parse_shard, shard_from_env, shard_from_slurm, SLURM_SHARD_VARS};
+pub use sweep_stats::{stat, summarise, t975, Stat};
 pub use sweep_summary::{markdown_table, versus, Verdict, CONTROL};
+pub use sweep_variant::{measure_name, parse_variants, Variant, ALL_MEASURES};
 
 use std::path::Path;
 

@@ -8,7 +8,8 @@
 //! exact for it; one sample (`n = 1`) has no interval and gives `NoInterval`.
 use std::fmt;
 
-use super::sweep::{Stat, SweepStats};
+use super::sweep::SweepStats;
+use super::sweep_stats::Stat;
 
 /// The control strategy every row is compared with.
 pub const CONTROL: &str = "random_cost";
