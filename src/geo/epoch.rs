@@ -1,10 +1,15 @@
-//! Absolute time: the scenario epoch (scenario `t = 0`) and ISO 8601 / CF date parsing.
+//! Absolute time: the scenario epoch (scenario `t = 0`) and ISO 8601 / CF date parsing,
+//! with `jiff` doing the calendar.
 //!
 //! Accepted date-times (proleptic Gregorian, UTC unless an offset is given):
-//! `YYYY-MM-DD`, `YYYY-MM-DDTHH:MM[:SS[.fff]]`, the same with a space instead of `T`,
-//! followed optionally by `Z`, `UTC`, `GMT` or an offset `±HH[:MM]` (a space before
-//! the zone is allowed, as CF time units often have one). Month and day may have one
-//! digit (`1950-1-1`, as in some CF files). Leap seconds are not represented.
+//! `YYYY-MM-DD`, `YYYY-MM-DDTHH:MM[:SS[.fffffffff]]`, the same with a space instead of
+//! `T`, followed optionally by `Z`, `UTC`, `GMT` or an offset `±HH`, `±HHMM` or
+//! `±HH:MM` (a space before the zone is allowed, as CF time units often have one).
+//! Month and day may have one digit (`1950-1-1`, as in some CF files). Leap seconds are
+//! not represented.
+use jiff::civil::DateTime;
+use jiff::tz::{Offset, TimeZone};
+use jiff::Timestamp;
 
 /// Seconds since 1970-01-01T00:00:00Z.
 #[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
@@ -23,23 +28,24 @@ impl Epoch {
         unix_seconds - self.unix_seconds
     }
 
-    /// `YYYY-MM-DD HH:MM:SS[.fff]` (UTC), the form CF time units use.
+    /// `YYYY-MM-DD HH:MM:SS[.ffffff]` (UTC), the form CF time units use; the fraction
+    /// is rounded to microseconds and left out when zero.
     pub fn to_cf_string(&self) -> String {
         let whole = self.unix_seconds.floor();
-        let frac = self.unix_seconds - whole;
-        let w = whole as i64;
-        let days = w.div_euclid(86_400);
-        let sod = w.rem_euclid(86_400);
-        let (y, m, d) = civil_from_days(days);
-        let base = format!(
-            "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
-            sod / 3600,
-            (sod / 60) % 60,
-            sod % 60
-        );
-        if frac > 0.0 {
-            let f = format!("{frac:.6}");
-            format!("{base}{}", f.trim_start_matches('0').trim_end_matches('0'))
+        let mut micros = ((self.unix_seconds - whole) * 1e6).round() as i64;
+        let mut secs = whole as i64;
+        if micros >= 1_000_000 {
+            secs += 1;
+            micros -= 1_000_000;
+        }
+        let Ok(ts) = Timestamp::new(secs, micros as i32 * 1000) else {
+            return format!("{} seconds since 1970-01-01", self.unix_seconds);
+        };
+        let dt = TimeZone::UTC.to_datetime(ts);
+        let base = dt.strftime("%Y-%m-%d %H:%M:%S").to_string();
+        if micros > 0 {
+            let f = format!("{:06}", micros);
+            format!("{base}.{}", f.trim_end_matches('0'))
         } else {
             base
         }
@@ -63,127 +69,169 @@ pub fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
     era * 146_097 + doe - 719_468
 }
 
-fn civil_from_days(z: i64) -> (i64, u32, u32) {
-    let z = z + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (yoe + era * 400 + i64::from(m <= 2), m, d)
-}
-
-fn days_in_month(y: i64, m: u32) -> u32 {
-    match m {
-        2 if (y % 4 == 0 && y % 100 != 0) || y % 400 == 0 => 29,
-        2 => 28,
-        4 | 6 | 9 | 11 => 30,
-        _ => 31,
+/// Zero-pad a one-digit month or day (`1950-1-1` → `1950-01-01`), as `jiff` wants ISO's
+/// two digits.
+fn pad_date(date: &str) -> String {
+    let mut parts: Vec<String> = date.split('-').map(str::to_string).collect();
+    // Only "Y-M-D" with a year not starting with a sign.
+    if parts.len() == 3 {
+        for p in &mut parts[1..] {
+            if p.len() == 1 && p.bytes().all(|b| b.is_ascii_digit()) {
+                *p = format!("0{p}");
+            }
+        }
     }
+    parts.join("-")
 }
 
-fn number<T: std::str::FromStr>(s: &str, what: &str, text: &str) -> Result<T, String> {
-    if s.is_empty() || !s.bytes().all(|b| b.is_ascii_digit()) {
-        return Err(format!("`{text}`: bad {what} `{s}`"));
+/// The UTC offset of a zone designator: empty, `Z`, `UTC`, `GMT`, `±HH[[:]MM]`.
+fn parse_zone(zone: &str, text: &str) -> Result<Offset, String> {
+    match zone {
+        "" | "Z" | "z" | "UTC" | "utc" | "GMT" | "gmt" => return Ok(Offset::UTC),
+        _ => {}
     }
-    s.parse().map_err(|_| format!("`{text}`: bad {what} `{s}`"))
+    let Some(body) = zone.strip_prefix(['+', '-']) else {
+        return Err(format!(
+            "`{text}`: unknown time zone `{zone}` (use Z, UTC or an offset ±HH:MM)"
+        ));
+    };
+    let digits = match body.split_once(':') {
+        Some((h, m)) if h.len() == 2 && m.len() == 2 => format!("{h}{m}"),
+        Some(_) => String::new(),
+        None => body.to_string(),
+    };
+    let ok = digits.bytes().all(|b| b.is_ascii_digit()) && matches!(digits.len(), 1 | 2 | 4);
+    if !ok {
+        return Err(format!(
+            "`{text}`: bad UTC offset `{zone}` (expected ±HH, ±HHMM or ±HH:MM)"
+        ));
+    }
+    let (h, m) = digits.split_at(digits.len().min(2));
+    let (h, m): (i32, i32) = (h.parse().unwrap_or(0), m.parse().unwrap_or(0));
+    if h > 23 || m > 59 {
+        return Err(format!("`{text}`: UTC offset `{zone}` out of range"));
+    }
+    let sign = if zone.starts_with('-') { -1 } else { 1 };
+    Offset::from_seconds(sign * (h * 3600 + m * 60))
+        .map_err(|e| format!("`{text}`: UTC offset `{zone}`: {e}"))
 }
 
-/// Seconds since the Unix epoch of an ISO 8601 / CF date-time.
+/// Seconds since the Unix epoch of an ISO 8601 / CF date-time (see the module docs);
+/// the error quotes the text and says what is wrong.
 pub fn parse_datetime(text: &str) -> Result<f64, String> {
     let t = text.trim();
+    if t.is_empty() {
+        return Err("empty date-time: expected YYYY-MM-DD[THH:MM[:SS]][Z|±HH:MM]".into());
+    }
     let (date, rest) = match t.find(['T', 't', ' ']) {
         Some(i) => (&t[..i], t[i + 1..].trim_start()),
         None => (t, ""),
     };
-    let mut parts = date.splitn(3, '-');
-    let (ys, ms, ds) = match (parts.next(), parts.next(), parts.next()) {
-        (Some(y), Some(m), Some(d)) => (y, m, d),
-        _ => return Err(format!("`{text}`: expected a date YYYY-MM-DD")),
-    };
-    let y: i64 = number(ys, "year", text)?;
-    let m: u32 = number(ms, "month", text)?;
-    let d: u32 = number(ds, "day", text)?;
-    if !(1..=12).contains(&m) || d == 0 || d > days_in_month(y, m) {
-        return Err(format!("`{text}`: no such date {y}-{m}-{d}"));
+    if date.split('-').count() != 3 {
+        return Err(format!("`{text}`: expected a date YYYY-MM-DD"));
     }
     // Split the clock from the zone.
     let zone_at = rest
-        .find(|c: char| c == 'Z' || c == 'z' || c == '+' || c == '-' || c.is_ascii_alphabetic())
+        .find(|c: char| c == '+' || c == '-' || c.is_ascii_alphabetic())
         .unwrap_or(rest.len());
     let (clock, zone) = (rest[..zone_at].trim(), rest[zone_at..].trim());
-    let mut secs = 0.0;
-    if !clock.is_empty() {
-        let f: Vec<&str> = clock.split(':').collect();
-        if f.len() < 2 || f.len() > 3 {
-            return Err(format!("`{text}`: expected a time HH:MM[:SS]"));
-        }
-        let hh: u32 = number(f[0], "hour", text)?;
-        let mm: u32 = number(f[1], "minute", text)?;
-        let ss: f64 = match f.get(2) {
-            None => 0.0,
-            Some(s) => {
-                let (w, frac) = s.split_once('.').unwrap_or((s, ""));
-                let w: u32 = number(w, "second", text)?;
-                let fr = if frac.is_empty() {
-                    0.0
-                } else {
-                    number::<u64>(frac, "fraction of a second", text)?;
-                    format!("0.{frac}").parse::<f64>().unwrap_or(0.0)
-                };
-                w as f64 + fr
-            }
-        };
-        if hh > 24 || mm > 59 || ss >= 61.0 {
-            return Err(format!("`{text}`: no such time {clock}"));
-        }
-        secs = hh as f64 * 3600.0 + mm as f64 * 60.0 + ss;
-    }
-    let offset = match zone {
-        "" | "Z" | "z" | "UTC" | "utc" | "GMT" => 0.0,
-        z if z.starts_with('+') || z.starts_with('-') => {
-            let sign = if z.starts_with('-') { -1.0 } else { 1.0 };
-            let body = z[1..].replace(':', "");
-            let (h, m) = match body.len() {
-                1 | 2 => (body.as_str(), "0"),
-                4 => (&body[..2], &body[2..]),
-                _ => return Err(format!("`{text}`: bad UTC offset `{z}`")),
-            };
-            let h: u32 = number(h, "offset hours", text)?;
-            let m: u32 = number(m, "offset minutes", text)?;
-            sign * (h as f64 * 3600.0 + m as f64 * 60.0)
-        }
-        z => {
-            return Err(format!(
-                "`{text}`: unknown time zone `{z}` (use Z or ±HH:MM)"
-            ))
-        }
-    };
-    Ok(days_from_civil(y, m, d) as f64 * 86_400.0 + secs - offset)
+    let offset = parse_zone(zone, text)?;
+    let clock = if clock.is_empty() { "00:00" } else { clock };
+    let civil = format!("{}T{clock}", pad_date(date));
+    let dt: DateTime = civil.parse().map_err(|e| format!("`{text}`: {e}"))?;
+    let ts = offset
+        .to_timestamp(dt)
+        .map_err(|e| format!("`{text}`: {e}"))?;
+    Ok(ts.as_second() as f64 + f64::from(ts.subsec_nanosecond()) * 1e-9)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::CfTimeUnits;
+
+    /// 2000-01-01T00:00:00Z, a well-known Unix time (10 957 days after 1970).
+    const Y2K: f64 = 946_684_800.0;
 
     #[test]
     fn known_dates() {
         assert_eq!(parse_datetime("1970-01-01T00:00:00Z").unwrap(), 0.0);
-        assert_eq!(parse_datetime("2000-03-01").unwrap(), 951_868_800.0);
+        assert_eq!(parse_datetime("2000-01-01").unwrap(), Y2K);
+        // 2000 is a leap year: Jan (31) + Feb (29) days after Y2K.
+        assert_eq!(parse_datetime("2000-03-01").unwrap(), Y2K + 60.0 * 86_400.0);
         assert_eq!(
             parse_datetime("2026-12-14 10:00:00").unwrap(),
             parse_datetime("2026-12-14T11:00:00+01:00").unwrap()
         );
+        // 1950 → 1970: 20 years with 5 leap days.
         assert_eq!(
             parse_datetime("1950-1-1 00:00:00.0 UTC").unwrap(),
-            -631_152_000.0
+            -(20.0 * 365.0 + 5.0) * 86_400.0
         );
-        assert!(parse_datetime("2026-02-30").is_err());
-        assert!(parse_datetime("yesterday").is_err());
         let e = Epoch::parse("2026-12-14T10:00:00.5Z").unwrap();
         assert_eq!(e.to_iso8601(), "2026-12-14T10:00:00.5Z");
         assert_eq!(Epoch::parse(&e.to_cf_string()).unwrap(), e);
+        assert_eq!(
+            Epoch { unix_seconds: Y2K }.to_cf_string(),
+            "2000-01-01 00:00:00"
+        );
+    }
+
+    #[test]
+    fn time_zones_and_fractions() {
+        let h = 3600.0;
+        for (text, want) in [
+            ("2000-01-01T00:00:00Z", Y2K),
+            ("2000-01-01T00:00:00z", Y2K),
+            ("2000-01-01 00:00:00 GMT", Y2K),
+            // Local 02:00 at +02:00 is midnight UTC.
+            ("2000-01-01T02:00:00+02:00", Y2K),
+            ("2000-01-01T02:00+02", Y2K),
+            // Local 1999-12-31 18:30 at −05:30 is midnight UTC.
+            ("1999-12-31T18:30:00-0530", Y2K),
+            ("1999-12-31 18:30:00 -05:30", Y2K),
+            ("2000-01-01T00:00:00.25Z", Y2K + 0.25),
+            ("2000-01-01T01:00:00.000001+01:00", Y2K + 1e-6),
+            ("2000-01-01T00:00:07.123456789Z", Y2K + 7.123_456_789),
+            ("2000-01-01T10:30", Y2K + 10.5 * h),
+        ] {
+            let got = parse_datetime(text).unwrap_or_else(|e| panic!("{e}"));
+            // An f64 near 1e9 s resolves about 1.2e-7 s, so the sums above round to
+            // within 2.5e-7 of the exact instant.
+            assert!((got - want).abs() < 2.5e-7, "{text}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn errors_say_what_is_wrong() {
+        let err = |t: &str| parse_datetime(t).unwrap_err();
+        // jiff's own message says which part is out of range.
+        let e = err("2026-02-30");
+        assert!(e.starts_with("`2026-02-30`: ") && e.contains("day"), "{e}");
+        let e = err("2026-13-01");
+        assert!(e.contains("month"), "{e}");
+        let e = err("2026-01-01T25:00");
+        assert!(e.contains("hour"), "{e}");
+        assert!(err("yesterday").contains("expected a date YYYY-MM-DD"));
+        assert!(err("2026-01-01T10:00 CET").contains("unknown time zone `CET`"));
+        assert!(err("2026-01-01T10:00+5:3").contains("bad UTC offset `+5:3`"));
+        assert!(err("2026-01-01T10:00+25:00").contains("out of range"));
+        assert!(err("").contains("empty"));
+    }
+
+    #[test]
+    fn cf_time_units() {
+        // Date-only reference: midnight UTC.
+        let d = CfTimeUnits::parse("days since 1950-01-01").unwrap();
+        assert_eq!(d.seconds_per_unit, 86_400.0);
+        assert_eq!(d.to_unix(0.0), -7305.0 * 86_400.0);
+        // 1950-01-01 + 18 262 days = 2000-01-01 (50 years, 12 leap days).
+        assert_eq!(d.to_unix(18_262.0), Y2K);
+        let h = CfTimeUnits::parse("hours since 2000-01-01 02:00:00 +02:00").unwrap();
+        assert_eq!(h.to_unix(1.5), Y2K + 5400.0);
+        let s = CfTimeUnits::parse("seconds since 1999-12-31T18:30:00.5-0530").unwrap();
+        assert_eq!(s.to_unix(-0.5), Y2K);
+        let e = CfTimeUnits::parse("days since 1950-02-30").unwrap_err();
+        assert!(e.contains("reference date") && e.contains("day"), "{e}");
     }
 }

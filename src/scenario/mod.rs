@@ -5,6 +5,7 @@
 //! a wrong type) and [`Scenario::validate`], which checks values and their relations
 //! (spacing positive, grid large enough, sources inside the domain, times ordered, …).
 //! Every error names the file, the key path and the reason; nothing panics on input.
+mod gridded_csv;
 mod spec;
 mod validate;
 

@@ -7,12 +7,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::gridded_csv::read_gridded_csv;
 use super::{CurrentSpec, Scenario, ScenarioError, TrackSpec};
 use crate::geo::{Epoch, GeoSpec, LocalFrame};
 use crate::grid::Grid;
 use crate::process::{
-    Axis, BoundaryCondition, FixedSource, FlowField, GriddedFlow, PaperFlow, PaperTrack,
-    ProcessModel, SourceTrack, UniformFlow, WaypointTrack,
+    BoundaryCondition, FixedSource, FlowField, GriddedFlow, PaperFlow, PaperTrack, ProcessModel,
+    SourceTrack, UniformFlow, WaypointTrack,
 };
 
 /// What a file input was read for: its spec, the folder it was resolved against, the
@@ -650,111 +651,4 @@ fn build_track(t: &TrackSpec) -> Arc<dyn SourceTrack> {
         // Read from its file by `Scenario::track`.
         TrackSpec::Ais { .. } => unreachable!("AIS tracks are read by Scenario::track"),
     }
-}
-
-/// Read a regular gridded current from CSV `t,x,y,u,v`. The axes are the sorted
-/// distinct values of `t`, `x`, `y`; they must be evenly spaced and every combination
-/// present exactly once.
-pub fn read_gridded_csv(path: &std::path::Path) -> Result<GriddedFlow, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut lines = text.lines().enumerate();
-    let header: Vec<&str> = lines
-        .next()
-        .map(|(_, h)| h.split(',').map(str::trim).collect())
-        .unwrap_or_default();
-    let col = |n: &str| {
-        header.iter().position(|h| *h == n).ok_or_else(|| {
-            format!(
-                "{}: header has no column `{n}` (need t,x,y,u,v)",
-                path.display()
-            )
-        })
-    };
-    let idx = [col("t")?, col("x")?, col("y")?, col("u")?, col("v")?];
-    let mut rows = Vec::new();
-    for (i, l) in lines {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = l.split(',').map(str::trim).collect();
-        let mut r = [0.0; 5];
-        for (k, &j) in idx.iter().enumerate() {
-            r[k] = f
-                .get(j)
-                .and_then(|s| s.parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    format!(
-                        "{} line {}: column {} is missing or not a finite number",
-                        path.display(),
-                        i + 1,
-                        ["t", "x", "y", "u", "v"][k]
-                    )
-                })?;
-        }
-        rows.push(r);
-    }
-    let axis = |k: usize, name: &str| -> Result<Axis, String> {
-        let mut v: Vec<f64> = rows.iter().map(|r| r[k]).collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        if v.len() < 2 {
-            return Ok(Axis {
-                start: v.first().copied().unwrap_or(0.0),
-                step: 1.0,
-                len: v.len().max(1),
-            });
-        }
-        let step = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
-        for (j, x) in v.iter().enumerate() {
-            if (x - (v[0] + j as f64 * step)).abs() > 1e-6 * step.abs().max(1.0) {
-                return Err(format!(
-                    "{}: the `{name}` axis is not evenly spaced near {name} = {x}",
-                    path.display()
-                ));
-            }
-        }
-        Ok(Axis {
-            start: v[0],
-            step,
-            len: v.len(),
-        })
-    };
-    let (t, x, y) = (axis(0, "t")?, axis(1, "x")?, axis(2, "y")?);
-    let n = t.len * x.len * y.len;
-    if rows.len() != n {
-        return Err(format!(
-            "{}: {} rows, but the axes ({} t × {} y × {} x) need {n}",
-            path.display(),
-            rows.len(),
-            t.len,
-            y.len,
-            x.len
-        ));
-    }
-    let mut u = vec![f64::NAN; n];
-    let mut v = vec![f64::NAN; n];
-    let pos = |a: &Axis, s: f64| {
-        if a.len > 1 {
-            ((s - a.start) / a.step).round() as usize
-        } else {
-            0
-        }
-    };
-    for r in &rows {
-        let o = (pos(&t, r[0]) * y.len + pos(&y, r[2])) * x.len + pos(&x, r[1]);
-        if !u[o].is_nan() {
-            return Err(format!(
-                "{}: (t={}, x={}, y={}) appears twice",
-                path.display(),
-                r[0],
-                r[1],
-                r[2]
-            ));
-        }
-        u[o] = r[3];
-        v[o] = r[4];
-    }
-    Ok(GriddedFlow { x, y, t, u, v })
 }
