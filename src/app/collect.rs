@@ -1,9 +1,19 @@
 //! An observer that keeps what the outputs of `run` and `compare` need: the time
 //! series as CSV text, the series for the figures, and the snapshots.
-use std::fmt::Write as _;
-
+use crate::io::csv_table::record_line;
 use crate::planning::PlanStatus;
 use crate::simulation::{Observe, RunInfo, Snapshot, StepRecord};
+
+/// The columns of `plans.csv`; `plans` is `m:n m:n … | m:n …` (the areas of steps
+/// `1..N_H` per UAV), `note` is quoted when it holds a comma, a quote or a newline.
+pub const PLANS_HEADER: [&str; 6] = [
+    "t",
+    "status",
+    "cost_seconds",
+    "plan_seconds",
+    "plans",
+    "note",
+];
 
 #[derive(Default)]
 pub struct Collector {
@@ -44,54 +54,48 @@ pub fn status_name(s: Option<&PlanStatus>) -> String {
 
 impl Observe for Collector {
     fn observe_init(&mut self, info: &RunInfo) {
-        let mut h = String::from("t");
-        for i in 1..=info.n_theta {
-            let _ = write!(h, ",theta_hat_{i}");
-        }
-        for i in 1..=info.n_theta {
-            let _ = write!(h, ",theta_err_{i}");
-        }
-        h.push_str(",theta_error_norm,chi3_norm,c_error_norm");
+        let mut h = vec!["t".to_string()];
+        h.extend((1..=info.n_theta).map(|i| format!("theta_hat_{i}")));
+        h.extend((1..=info.n_theta).map(|i| format!("theta_err_{i}")));
+        h.extend(["theta_error_norm", "chi3_norm", "c_error_norm"].map(String::from));
         for i in 1..=info.n_uavs {
-            let _ = write!(h, ",x_{i},y_{i},x_ref_{i},y_ref_{i}");
+            h.extend([
+                format!("x_{i}"),
+                format!("y_{i}"),
+                format!("x_ref_{i}"),
+                format!("y_ref_{i}"),
+            ]);
             if self.frame.is_some() {
-                let _ = write!(h, ",lat_{i},lon_{i}");
+                h.extend([format!("lat_{i}"), format!("lon_{i}")]);
             }
         }
-        h.push_str(",planner_status,plan_seconds,limit_hit\n");
-        self.csv = h;
+        h.extend(["planner_status", "plan_seconds", "limit_hit"].map(String::from));
+        self.csv = record_line(&h);
         self.theta_err = vec![Vec::new(); info.n_theta];
-        self.plan_log = String::from("t,status,cost_seconds,plan_seconds,plans,note\n");
+        self.plan_log = record_line(PLANS_HEADER);
     }
 
     fn observe_step(&mut self, r: &StepRecord<'_>) {
-        let _ = write!(self.csv, "{}", r.t);
-        for v in r.theta_hat {
-            let _ = write!(self.csv, ",{v:e}");
-        }
+        let mut f = vec![r.t.to_string()];
+        f.extend(r.theta_hat.iter().map(|v| format!("{v:e}")));
         for (i, (a, b)) in r.theta.iter().zip(r.theta_hat).enumerate() {
-            let _ = write!(self.csv, ",{:e}", a - b);
+            f.push(format!("{:e}", a - b));
             self.theta_err[i].push((r.t, a - b));
         }
-        let _ = write!(
-            self.csv,
-            ",{:e},{:e},{:e}",
-            r.theta_error, r.chi3_error, r.concentration_error
-        );
+        f.extend([r.theta_error, r.chi3_error, r.concentration_error].map(|v| format!("{v:e}")));
         for (p, q) in r.positions.iter().zip(r.references) {
-            let _ = write!(self.csv, ",{:.3},{:.3},{:.3},{:.3}", p[0], p[1], q[0], q[1]);
-            if let Some(f) = &self.frame {
-                let (lat, lon) = f.to_geodetic(*p);
-                let _ = write!(self.csv, ",{lat:.8},{lon:.8}");
+            f.extend([p[0], p[1], q[0], q[1]].map(|v| format!("{v:.3}")));
+            if let Some(fr) = &self.frame {
+                let (lat, lon) = fr.to_geodetic(*p);
+                f.extend([format!("{lat:.8}"), format!("{lon:.8}")]);
             }
         }
-        let _ = writeln!(
-            self.csv,
-            ",{},{:.4},{}",
+        f.extend([
             status_name(r.plan_status),
-            r.plan_seconds,
-            r.limit_hit as u8
-        );
+            format!("{:.4}", r.plan_seconds),
+            (r.limit_hit as u8).to_string(),
+        ]);
+        self.csv.push_str(&record_line(&f));
         self.chi3.push((r.t, r.chi3_error));
         self.c_err.push((r.t, r.concentration_error));
     }
@@ -110,15 +114,14 @@ impl Observe for Collector {
                     .join(" ")
             })
             .collect();
-        let _ = writeln!(
-            self.plan_log,
-            "{t},{},{:.4},{:.4},{},\"{}\"",
+        self.plan_log.push_str(&record_line([
+            t.to_string(),
             status_name(ev.status.as_ref()),
-            ev.cost_seconds,
-            ev.plan_seconds,
+            format!("{:.4}", ev.cost_seconds),
+            format!("{:.4}", ev.plan_seconds),
             plans.join(" | "),
-            ev.note.replace('"', "'")
-        );
+            ev.note.clone(),
+        ]));
     }
 
     fn observe_snapshot(&mut self, snap: &Snapshot) {

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use super::AppError;
+use crate::io::csv_table::{read_table, CsvError};
 use crate::io::mission::{
     paths_geojson, write_qgc_plan, write_qgc_wpl, MissionSettings, PathKind, UavMission, UavPath,
 };
@@ -48,21 +49,19 @@ fn bad(path: &Path, line: usize, reason: impl std::fmt::Display) -> AppError {
     AppError::Invalid(format!("{}: line {line}: {reason}", path.display()))
 }
 
-fn read_text(path: &Path) -> Result<String, AppError> {
-    std::fs::read_to_string(path).map_err(AppError::io(path))
+fn invalid(e: CsvError) -> AppError {
+    AppError::Invalid(e.to_string())
 }
 
 /// Read `timeseries.csv`: the `x_i, y_i` columns per UAV against `t`.
 pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, AppError> {
-    let text = read_text(path)?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    if header.first() != Some(&"t") {
+    let table = read_table(path, true).map_err(invalid)?;
+    if table.headers.get(0) != Some("t") {
         return Err(bad(path, 1, "the header does not start with `t`"));
     }
     let mut cols = Vec::new();
     for i in 1.. {
-        let find = |n: String| header.iter().position(|h| *h == n);
+        let find = |n: String| table.headers.iter().position(|h| h == n);
         match (find(format!("x_{i}")), find(format!("y_{i}"))) {
             (Some(x), Some(y)) => cols.push((x, y)),
             _ => break,
@@ -72,13 +71,15 @@ pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, AppError> {
         return Err(bad(path, 1, "no `x_1, y_1` columns"));
     }
     let mut flown = vec![Vec::new(); cols.len()];
-    for (k, l) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let f: Vec<&str> = l.split(',').collect();
+    for (line, rec) in &table.rows {
         let num = |c: usize| -> Result<f64, AppError> {
-            f.get(c)
-                .and_then(|s| s.trim().parse::<f64>().ok())
+            let s = rec.get(c).unwrap_or("");
+            s.parse::<f64>()
+                .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| bad(path, k + 2, format!("column {} is not a number", c + 1)))
+                .ok_or_else(|| {
+                    invalid(table.error(*line, Some(c), format!("`{s}` is not a number")))
+                })
         };
         let t = num(0)?;
         for (i, &(cx, cy)) in cols.iter().enumerate() {
@@ -93,33 +94,31 @@ pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, AppError> {
 
 /// Read `plans.csv`: per row its time and the areas per UAV (empty for a failed plan).
 pub fn read_plans(path: &Path) -> Result<Vec<(f64, Vec<Vec<(usize, usize)>>)>, AppError> {
-    let text = read_text(path)?;
+    let table = read_table(path, true).map_err(invalid)?;
+    let (Some(ct), Some(cp)) = (table.column(&["t"]), table.column(&["plans"])) else {
+        return Err(bad(
+            path,
+            1,
+            "expected t,status,cost_seconds,plan_seconds,plans,note",
+        ));
+    };
     let mut out = Vec::new();
-    for (k, l) in text.lines().enumerate().skip(1) {
-        if l.trim().is_empty() {
-            continue;
-        }
-        // The note (last, quoted) may hold commas; the plans field has none.
-        let f: Vec<&str> = l.splitn(6, ',').collect();
-        if f.len() < 5 {
-            return Err(bad(
-                path,
-                k + 1,
-                "expected t,status,cost_seconds,plan_seconds,plans,note",
-            ));
-        }
-        let t: f64 = f[0]
+    for (line, rec) in &table.rows {
+        let err = |c: usize, why: String| invalid(table.error(*line, Some(c), why));
+        let ts = rec.get(ct).unwrap_or("");
+        let t: f64 = ts
             .parse()
-            .map_err(|_| bad(path, k + 1, format!("`{}` is not a time", f[0])))?;
+            .map_err(|_| err(ct, format!("`{ts}` is not a time")))?;
+        let plans = rec.get(cp).unwrap_or("");
         let mut per_uav = Vec::new();
-        if !f[4].trim().is_empty() {
-            for uav in f[4].split('|') {
+        if !plans.is_empty() {
+            for uav in plans.split('|') {
                 let areas = uav
                     .split_whitespace()
                     .map(|a| {
                         a.split_once(':')
                             .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
-                            .ok_or_else(|| bad(path, k + 1, format!("`{a}` is not an area m:n")))
+                            .ok_or_else(|| err(cp, format!("`{a}` is not an area m:n")))
                     })
                     .collect::<Result<Vec<_>, _>>()?;
                 per_uav.push(areas);
@@ -349,4 +348,55 @@ pub fn export_mission(
 pub fn export_run_dir(run_dir: &Path) -> Result<Vec<PathBuf>, AppError> {
     let s = Scenario::load(&run_dir.join("scenario.toml"))?;
     export_mission(run_dir, &s, &s.mission.settings())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(text: &str) -> (tempfile::TempDir, PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.csv");
+        std::fs::write(&p, text).unwrap();
+        (dir, p)
+    }
+
+    #[test]
+    fn plans_with_quoted_notes_bom_and_crlf() {
+        let (_d, p) = file(
+            "\u{feff}t,status,cost_seconds,plan_seconds,plans,note\r\n\
+             0,optimal,0.0010,0.0020,1:1 2:1 | 3:3 3:2,\"a, b\"\r\n\
+             5,failed,0.0010,0.0020,,\"line one\r\nline \"\"two\"\"\"\r\n\
+             10,optimal,0.0010,0.0020,2:2 | 4:4,'old' style\r\n\r\n",
+        );
+        let plans = read_plans(&p).unwrap();
+        assert_eq!(plans.len(), 3);
+        assert_eq!(
+            plans[0],
+            (0.0, vec![vec![(1, 1), (2, 1)], vec![(3, 3), (3, 2)]])
+        );
+        assert_eq!(plans[1], (5.0, vec![]));
+        assert_eq!(plans[2].0, 10.0);
+        let (_d, p) = file("t,status,cost_seconds,plan_seconds,plans,note\n0,x,0,0,1:1 2-1,\n");
+        let e = read_plans(&p).unwrap_err().to_string();
+        assert!(
+            e.ends_with("line 2, column `plans`: `2-1` is not an area m:n"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn flown_errors_name_line_and_column() {
+        let (_d, p) = file("t,x_1,y_1\r\n0,1,2\r\n1,3,4\r\n\r\n");
+        assert_eq!(
+            read_flown(&p).unwrap(),
+            vec![vec![(0.0, [1.0, 2.0]), (1.0, [3.0, 4.0])]]
+        );
+        let (_d, p) = file("t,x_1,y_1\n0,1,2\n1,3,NaN\n");
+        let e = read_flown(&p).unwrap_err().to_string();
+        assert!(
+            e.ends_with("line 3, column `y_1`: `NaN` is not a number"),
+            "{e}"
+        );
+    }
 }

@@ -1,11 +1,11 @@
 //! `spillsense simulate`: the true process alone, from `t_start` to `t_end`, with
 //! concentration snapshots as CSV and heat maps.
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use plotters::style::RGBColor;
 
 use super::{ensure_dir, progress_bar, AppError};
+use crate::io::csv_table::{CsvText, Sci, Shortest};
 use crate::process::integrate;
 use crate::report::heatmap::{self, HeatMap, Overlay};
 use crate::report::write_atomic;
@@ -77,14 +77,17 @@ pub fn simulate(s: &Scenario, out: &Path, show_progress: bool) -> Result<Simulat
             "the process produced a non-finite value {v} at state {i}: reduce process.dt"
         )));
     }
-    let mut csv = String::from("t,m,n,x,y,c\n");
+    let mut table = CsvText::new(["t", "m", "n", "x", "y", "c"]);
     for (t, field) in &snaps {
         for (i, v) in field.iter().enumerate() {
             let (m, n) = grid.node_of(i);
             let [x, y] = grid.node(m, n);
-            let _ = writeln!(csv, "{t},{m},{n},{x},{y},{v:e}");
+            table
+                .row(&(Shortest(*t), m, n, Shortest(x), Shortest(y), Sci(*v)))
+                .map_err(AppError::Output)?;
         }
     }
+    let csv = table.finish();
     let mut files = Vec::new();
     let csv_path = out.join("concentration.csv");
     write_atomic(&csv_path, csv.as_bytes()).map_err(AppError::io(&csv_path))?;

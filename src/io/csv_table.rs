@@ -269,6 +269,23 @@ impl CsvText {
     }
 }
 
+/// One CSV record as a line (with its `\n`), fields quoted where they need it: for
+/// writers that build a table row by row.
+pub fn record_line<I, S>(fields: I) -> String
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<[u8]>,
+{
+    let mut w = CsvText {
+        w: csv::WriterBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_writer(Vec::new()),
+    };
+    w.record(fields);
+    w.finish()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -331,5 +348,9 @@ mod tests {
             "a,b,c\n\"x,y\",1,2.5e-3\nplain,0.0000001,-3e0\n,,NaN\n"
         );
         assert_eq!(CsvText::new(["h"]).finish(), "h\n");
+        assert_eq!(
+            record_line(["1", "a \"b\", c", "two\nlines", ""]),
+            "1,\"a \"\"b\"\", c\",\"two\nlines\",\n"
+        );
     }
 }
