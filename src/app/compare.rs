@@ -341,3 +341,46 @@ pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSumm
     }
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finished_report_is_the_table_then_where_the_outputs_went() {
+        let run = StrategyRun {
+            name: "adaptive".into(),
+            summary: RunSummary {
+                theta_error_integral: 1234.5,
+                concentration_error_integral: 0.5,
+                chi3_error_integral: 2.0,
+                theta_error_t100: Some(0.25),
+                wall_seconds: 3.456,
+                ..RunSummary::default()
+            },
+            collected: Collector::default(),
+        };
+        let text = finished_report(std::slice::from_ref(&run), 12.34, Path::new("out/x"));
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3, "{text}");
+        assert!(lines[0].starts_with("strategy "), "{text}");
+        let row: Vec<&str> = lines[1].split_whitespace().collect();
+        assert_eq!(
+            row,
+            [
+                "adaptive",
+                "1.2345e3",
+                "5.0000e-1",
+                "2.0000e0",
+                "2.500e-1",
+                "-",
+                "-",
+                "-",
+                "3.46"
+            ]
+        );
+        assert_eq!(lines[2], "wall time 12.3 s; outputs in out/x");
+        // Nothing of summary.json (the scenario TOML) is printed.
+        assert!(!text.contains("scenario_toml") && !text.contains('{'));
+    }
+}
