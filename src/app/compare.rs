@@ -295,8 +295,23 @@ pub fn write_outputs(
     Ok(files)
 }
 
-/// The summary as a fixed-width table.
+/// The summary as a fixed-width table, one row per run.
 pub fn summary_table(runs: &[StrategyRun]) -> String {
+    summary_table_of(runs.iter().map(|r| (r.name.as_str(), &r.summary)))
+}
+
+/// What `compare` and `run` print when they are done: the [`summary_table`], the wall
+/// time and the folder of the outputs.
+pub fn finished_report(runs: &[StrategyRun], wall_seconds: f64, out: &Path) -> String {
+    format!(
+        "{}wall time {wall_seconds:.1} s; outputs in {}\n",
+        summary_table(runs),
+        out.display()
+    )
+}
+
+/// [`summary_table`] of `(strategy name, summary)` pairs.
+pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSummary)>) -> String {
     let mut t = format!(
         "{:<12} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11} {:>11} {:>8}\n",
         "strategy",
@@ -310,11 +325,10 @@ pub fn summary_table(runs: &[StrategyRun]) -> String {
         "wall s"
     );
     let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
-    for r in runs {
-        let s = &r.summary;
+    for (name, s) in runs {
         t.push_str(&format!(
             "{:<12} {:>12.4e} {:>12.4e} {:>12.4e} {:>11} {:>11} {:>11} {:>11} {:>8.2}\n",
-            r.name,
+            name,
             s.theta_error_integral,
             s.concentration_error_integral,
             s.chi3_error_integral,
@@ -326,4 +340,47 @@ pub fn summary_table(runs: &[StrategyRun]) -> String {
         ));
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finished_report_is_the_table_then_where_the_outputs_went() {
+        let run = StrategyRun {
+            name: "adaptive".into(),
+            summary: RunSummary {
+                theta_error_integral: 1234.5,
+                concentration_error_integral: 0.5,
+                chi3_error_integral: 2.0,
+                theta_error_t100: Some(0.25),
+                wall_seconds: 3.456,
+                ..RunSummary::default()
+            },
+            collected: Collector::default(),
+        };
+        let text = finished_report(std::slice::from_ref(&run), 12.34, Path::new("out/x"));
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3, "{text}");
+        assert!(lines[0].starts_with("strategy "), "{text}");
+        let row: Vec<&str> = lines[1].split_whitespace().collect();
+        assert_eq!(
+            row,
+            [
+                "adaptive",
+                "1.2345e3",
+                "5.0000e-1",
+                "2.0000e0",
+                "2.500e-1",
+                "-",
+                "-",
+                "-",
+                "3.46"
+            ]
+        );
+        assert_eq!(lines[2], "wall time 12.3 s; outputs in out/x");
+        // Nothing of summary.json (the scenario TOML) is printed.
+        assert!(!text.contains("scenario_toml") && !text.contains('{'));
+    }
 }
