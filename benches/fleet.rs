@@ -231,13 +231,9 @@ fn fleet(c: &mut Criterion) {
         b.iter(|| three.iter().for_each(|r| drop(black_box(p3.plan(r)))))
     });
     let four = on_maps(&nine, 4);
-    let eight = on_maps(&nine, 8);
     let mut p = FleetPlanner::new(settings(1e-2));
     group.bench_function("N = 4, 9×9, 30 recorded maps, gap 1e-2", |b| {
         b.iter(|| four.iter().for_each(|r| drop(black_box(p.plan(r)))))
-    });
-    group.bench_function("N = 8, 9×9, 30 recorded maps, gap 1e-2", |b| {
-        b.iter(|| eight.iter().for_each(|r| drop(black_box(p.plan(r)))))
     });
     group.finish();
 }

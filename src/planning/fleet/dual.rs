@@ -19,7 +19,7 @@ use super::paths::{Path, PathDp};
 use super::problem::{Fleet, Mask};
 
 /// Steps without a better bound before the step factor `μ` is halved.
-const STALL: usize = 4;
+const STALL: usize = 8;
 
 /// The best multipliers found, their bound, and the best plan repaired on the way.
 pub(crate) struct Dual {

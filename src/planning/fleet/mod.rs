@@ -44,9 +44,12 @@ use super::settings::{Backend, PlannerSettings};
 use super::Planner;
 use crate::costmap::Area;
 
-/// Subgradient steps at the root. 60 plain steps bring the bound within 0–1.6 % of
-/// the optimum on recorded three-UAV maps (issue #14); the search closes the rest.
-const ROOT_ITERATIONS: usize = 60;
+/// Subgradient steps at the root, at most. 60 plain steps bring the bound within
+/// 0–1.6 % of the optimum on recorded three-UAV maps (issue #14); with eight UAVs
+/// on 9×9 the bound still rose by 0.5 % between 60 and 400 steps, and the repairs
+/// on the way found better plans, so the root may take up to 150 (it stops as soon
+/// as the bound meets the incumbent). The search closes the rest.
+const ROOT_ITERATIONS: usize = 150;
 
 /// Open-node budget of one search (memory guard; the time limit usually binds first).
 const MAX_NODES: usize = 2_000_000;
