@@ -339,6 +339,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
 }
 
 fn main() -> ExitCode {
+    spillsense::report::register_fonts();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

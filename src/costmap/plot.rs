@@ -112,6 +112,7 @@ fn draw(
     scale: Scale,
     path: &Path,
 ) -> Result<(), CostMapError> {
+    crate::report::register_fonts();
     let root = BitMapBackend::new(path, (W, H)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (main, bar) = root.split_horizontally(W - BAR);

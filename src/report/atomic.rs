@@ -19,11 +19,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 /// Run `render` on a temporary path next to `path` (same extension, so format
-/// detection by extension still works), then rename it into place.
+/// detection by extension still works), then rename it into place. The embedded font
+/// is registered first ([`super::register_fonts`]), so `render` may draw text.
 pub fn render_atomic<E: std::fmt::Display>(
     path: &Path,
     render: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), String> {
+    super::register_fonts();
     let tmp = temp_path(path);
     match render(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display())),
