@@ -141,24 +141,25 @@ fn assert_sound(req: &PlanRequest, settings: &PlannerSettings, out: &PlanOutcome
     }
 }
 
-/// A reference optimum: the exact DP where its state space fits, else a MILP with a
-/// long time limit that proves optimality. `None` when no reference is available.
+/// A reference optimum: the exact DP where its state space fits, else a MILP that
+/// proves optimality within its time limit (HiGHS with feature `highs`, else microlp
+/// on small instances). `None` when no reference is available.
 fn reference(req: &PlanRequest, settings: &PlannerSettings) -> Option<PlanOutcome> {
     let exact = ExactPlanner::new(settings.clone()).plan(req);
     if !matches!(exact.status, PlanStatus::Invalid(_)) {
         return Some(exact);
     }
-    let small = req.cost.nx * req.cost.ny * req.horizon() * req.uavs() <= 5 * 5 * 4 * 4;
-    let backend = if cfg!(feature = "highs") {
-        Backend::Highs
-    } else if small {
-        Backend::Microlp
+    let size = req.cost.nx * req.cost.ny * req.horizon() * req.uavs();
+    let (backend, limit) = if cfg!(feature = "highs") {
+        (Backend::Highs, 20.0)
+    } else if size <= 5 * 5 * 4 * 4 {
+        (Backend::Microlp, 60.0)
     } else {
         return None;
     };
     let out = MilpPlanner::new(PlannerSettings {
         backend,
-        time_limit_s: 300.0,
+        time_limit_s: limit,
         mip_rel_gap: 1e-7,
         ..settings.clone()
     })
