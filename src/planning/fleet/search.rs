@@ -188,15 +188,18 @@ pub(crate) fn branch_and_bound(
     });
     s.nodes.push(root);
     let mut lower_bound = f64::INFINITY;
+    // The least bound of a subtree cut off within the tolerance of the incumbent: the
+    // proven bound never claims more than the pruning did.
+    let mut pruned = f64::INFINITY;
     while let Some(top) = open.pop() {
         let upper = ub(&best);
         if top.bound >= upper - tol(upper) {
-            lower_bound = top.bound.min(upper);
+            lower_bound = top.bound.min(upper).min(pruned);
             open.clear();
             break;
         }
         if s.nodes.len() >= budget.max_nodes || Instant::now() >= budget.deadline {
-            lower_bound = top.bound;
+            lower_bound = top.bound.min(pruned);
             break;
         }
         let node = &s.nodes[top.id as usize];
@@ -232,6 +235,7 @@ pub(crate) fn branch_and_bound(
             let bound = s.bound(&child);
             let upper = ub(&best);
             if bound >= upper - tol(upper) {
+                pruned = pruned.min(bound);
                 continue;
             }
             let refs: Vec<&[u32]> = child.plain.iter().map(|p| p.areas.as_slice()).collect();
@@ -252,8 +256,9 @@ pub(crate) fn branch_and_bound(
         node.priced = Vec::new();
     }
     if open.is_empty() && lower_bound == f64::INFINITY {
-        // Exhausted: the incumbent (if any) is optimal; none means no plan exists.
-        lower_bound = ub(&best);
+        // Exhausted: the incumbent (if any) is optimal within the pruning tolerance;
+        // none means no plan exists.
+        lower_bound = ub(&best).min(pruned);
     }
     SearchEnd {
         best,
