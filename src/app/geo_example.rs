@@ -143,7 +143,7 @@ measure = "theta_trace_log_det"
 blend_weight = 0.5
 
 [planner]
-backend = "exact"    # fastest for 2 UAVs, same optimum as the MILP (see scenarios/paper.toml); "highs" for N > 2
+backend = "fleet"    # exact for any number of UAVs (see scenarios/paper.toml)
 time_limit_s = 2.0
 mip_rel_gap = 1e-6
 hover = false
