@@ -87,9 +87,25 @@ fn spread(n: usize, nx: usize, ny: usize) -> Vec<Area> {
         .to_vec()
 }
 
+/// [`spread`] over the central 9×9 areas of a larger grid, so that the UAVs meet
+/// within the horizon (from the corners of 19×19 they never come within `σ`).
+fn clustered(n: usize, nx: usize, ny: usize) -> Vec<Area> {
+    let (dx, dy) = ((nx - 9) / 2, (ny - 9) / 2);
+    spread(n, 9, 9)
+        .into_iter()
+        .map(|(m, k)| (m + dx, k + dy))
+        .collect()
+}
+
 fn on_maps(maps: &BTreeMap<u32, CostMap>, n: usize) -> Vec<PlanRequest> {
     maps.values()
         .map(|c| PlanRequest::new(c.clone(), spread(n, c.nx, c.ny)))
+        .collect()
+}
+
+fn clustered_on_maps(maps: &BTreeMap<u32, CostMap>, n: usize) -> Vec<PlanRequest> {
+    maps.values()
+        .map(|c| PlanRequest::new(c.clone(), clustered(n, c.nx, c.ny)))
         .collect()
 }
 
@@ -219,8 +235,22 @@ fn fleet(c: &mut Criterion) {
         1e-2,
     );
     report(
+        "N = 4, 19×19 (large-grid maps), clustered starts, gap 1e-2",
+        &clustered_on_maps(&large, 4),
+        1e-2,
+    );
+    report(
         "N = 4, 39×39 (synthetic), gap 1e-2",
         &smooth(5, 39, 4),
+        1e-2,
+    );
+    let synthetic: Vec<PlanRequest> = smooth(5, 39, 4)
+        .into_iter()
+        .map(|r| PlanRequest::new(r.cost, clustered(4, 39, 39)))
+        .collect();
+    report(
+        "N = 4, 39×39 (synthetic), clustered starts, gap 1e-2",
+        &synthetic,
         1e-2,
     );
 
