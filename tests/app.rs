@@ -107,6 +107,7 @@ fn run_writes_summary_series_figures_and_cost_maps() {
     let json = spillsense::planning::run_plan_cli(
         &dir.path().join("adaptive/costmaps/costmap_t5.csv"),
         &[(1, 1), (3, 3)],
+        &[],
         &s.planner,
     )
     .unwrap();

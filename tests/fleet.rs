@@ -353,3 +353,46 @@ fn negative_costs_plan_like_their_shift() {
         }
     }
 }
+
+/// The `plan` command's exit codes: 0 for a plan (an infeasible request included, with
+/// its fallback), 1 with the error on stderr for a request that cannot be planned.
+#[test]
+fn plan_command_exit_codes() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cost.csv");
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    map(&mut rng, Shape::Random, 3, 2, 2)
+        .write_csv(std::fs::File::create(&path).unwrap())
+        .unwrap();
+    let plan = |starts: &[&str]| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_spillsense"));
+        cmd.arg("plan").arg("--cost").arg(&path);
+        for s in starts {
+            cmd.arg("--start").arg(s);
+        }
+        cmd.output().unwrap()
+    };
+    // Two UAVs on a 2×2 grid can never be two areas apart: infeasible, exit 0, hold.
+    let out = plan(&["1,1", "2,2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (v["status"].as_str(), v["source"].as_str()),
+        (Some("infeasible"), Some("hold"))
+    );
+    // A start outside the grid, and two UAVs in one area: exit 1, the reason on stderr.
+    for (starts, why) in [
+        (&["9,9"][..], "outside the 2×2 grid"),
+        (&["1,1", "1,1"][..], "both start in area (1, 1)"),
+    ] {
+        let out = plan(starts);
+        assert_eq!(out.status.code(), Some(1), "{starts:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(why), "{starts:?}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
