@@ -122,11 +122,15 @@ impl Fleet {
         let mut near_ptr = vec![0u32];
         let mut near = Vec::new();
         if coupled {
+            // The (2σ−1)² block around each area, clipped to the grid, in index order.
+            let r = sigma - 1;
             for a in 0..n_areas {
-                let pa = Self::area_of(nx, a as u32);
-                near.extend(
-                    (0..n_areas as u32).filter(|&b| linf(pa, Self::area_of(nx, b)) < sigma),
-                );
+                let (m, n) = (a % nx, a / nx);
+                for nn in n.saturating_sub(r)..=(n + r).min(ny - 1) {
+                    for mm in m.saturating_sub(r)..=(m + r).min(nx - 1) {
+                        near.push((nn * nx + mm) as u32);
+                    }
+                }
                 near_ptr.push(near.len() as u32);
             }
         }
@@ -215,5 +219,31 @@ impl Fleet {
             });
         }
         out.into_iter().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `near` is every area closer than `σ`, in index order: brute force over all pairs.
+    #[test]
+    fn near_areas_are_those_closer_than_sigma() {
+        for &(nx, ny) in &[(5, 4), (2, 2), (1, 6), (7, 7)] {
+            for sigma in 1..=3 {
+                let settings = PlannerSettings {
+                    separation: sigma,
+                    ..PlannerSettings::default()
+                };
+                let req = PlanRequest::new(CostMap::new(2, nx, ny), vec![(1, 1), (nx, ny)]);
+                let fleet = Fleet::new(&req, &settings, &req.cost);
+                for a in 0..(nx * ny) as u32 {
+                    let brute: Vec<u32> = (0..(nx * ny) as u32)
+                        .filter(|&b| linf(Fleet::area_of(nx, a), Fleet::area_of(nx, b)) < sigma)
+                        .collect();
+                    assert_eq!(fleet.near(a), &brute[..], "{nx}×{ny} σ={sigma} area {a}");
+                }
+            }
+        }
     }
 }
