@@ -11,6 +11,7 @@ mod simulate;
 mod sweep;
 mod sweep_csv;
 mod sweep_plot;
+mod sweep_rows;
 mod sweep_shard;
 mod sweep_stats;
 mod sweep_summary;
@@ -30,13 +31,11 @@ pub use geo_example::{
     GEO_EXAMPLE_TOML,
 };
 pub use simulate::{simulate, SimulateReport};
-pub use sweep::{
-    merge_shards, sweep, variant_scenario, SweepOptions, SweepReport, SweepRow, SweepStats,
-    TimingRow, BOX_METRICS, METRICS,
-};
+pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
 pub use sweep_csv::runs_csv;
+pub use sweep_rows::{SweepRow, TimingRow, BOX_METRICS, METRICS};
 pub use sweep_shard::{parse_shard, shard_from_env, shard_from_slurm, SLURM_SHARD_VARS};
-pub use sweep_stats::{stat, summarise, t975, Stat};
+pub use sweep_stats::{stat, summarise, t975, Stat, SweepStats};
 pub use sweep_summary::{markdown_table, versus, Verdict, CONTROL};
 pub use sweep_variant::{measure_name, parse_variants, Variant, ALL_MEASURES};
 

@@ -29,7 +29,8 @@ use serde::{Deserialize, Serialize};
 
 use super::sweep_csv::{parse_runs_csv, parse_timing_csv, runs_csv, summary_csv, timing_csv};
 use super::sweep_plot::box_plot;
-use super::sweep_stats::{summarise, Stat};
+use super::sweep_rows::{SweepRow, TimingRow, BOX_METRICS};
+use super::sweep_stats::{summarise, SweepStats};
 use super::sweep_summary::markdown_table;
 use super::sweep_variant::Variant;
 use super::{build_strategy, ensure_dir, AppError};
@@ -70,40 +71,6 @@ impl Default for SweepOptions {
     }
 }
 
-/// One row of `runs.csv`: the summary of one (strategy, seed) run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SweepRow {
-    pub strategy: String,
-    pub seed: u64,
-    pub theta_error_integral: f64,
-    pub concentration_error_integral: f64,
-    pub chi3_error_integral: f64,
-    pub theta_error_t100: Option<f64>,
-    pub theta_error_t300: Option<f64>,
-    pub concentration_error_t100: Option<f64>,
-    pub concentration_error_t300: Option<f64>,
-    pub plans: usize,
-    pub plans_optimal: usize,
-    pub plans_failed: usize,
-    pub limit_steps: usize,
-    pub final_theta_hat: Vec<f64>,
-}
-
-/// One row of `timing.csv` (wall-clock facts, not reproducible).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TimingRow {
-    pub strategy: String,
-    pub seed: u64,
-    pub wall_seconds: f64,
-    pub plan_seconds_mean: f64,
-    pub plan_seconds_max: f64,
-    /// The seed whose run was copied to this one (seed-independent pairs), if any.
-    pub copied_from_seed: Option<u64>,
-}
-
-/// Per strategy (sorted by label), per metric.
-pub type SweepStats = BTreeMap<String, BTreeMap<String, Stat>>;
-
 #[derive(Debug)]
 pub struct SweepReport {
     /// Sorted by (strategy, seed).
@@ -112,59 +79,6 @@ pub struct SweepReport {
     /// Empty for a shard (a slice has no meaningful summary: merge first).
     pub stats: SweepStats,
     pub files: Vec<PathBuf>,
-}
-
-/// The metrics of `summary.csv` and the box plots, in `runs.csv` column order.
-pub const METRICS: [&str; 7] = [
-    "theta_error_integral",
-    "concentration_error_integral",
-    "chi3_error_integral",
-    "theta_error_t100",
-    "theta_error_t300",
-    "concentration_error_t100",
-    "concentration_error_t300",
-];
-
-/// Metrics with a box plot `box_<metric>.png`.
-pub const BOX_METRICS: [&str; 3] = [
-    "theta_error_integral",
-    "concentration_error_integral",
-    "chi3_error_integral",
-];
-
-impl SweepRow {
-    fn from_summary(strategy: &str, seed: u64, s: &RunSummary) -> Self {
-        Self {
-            strategy: strategy.into(),
-            seed,
-            theta_error_integral: s.theta_error_integral,
-            concentration_error_integral: s.concentration_error_integral,
-            chi3_error_integral: s.chi3_error_integral,
-            theta_error_t100: s.theta_error_t100,
-            theta_error_t300: s.theta_error_t300,
-            concentration_error_t100: s.concentration_error_t100,
-            concentration_error_t300: s.concentration_error_t300,
-            plans: s.plans,
-            plans_optimal: s.plans_optimal,
-            plans_failed: s.plans_failed,
-            limit_steps: s.limit_steps,
-            final_theta_hat: s.final_theta_hat.clone(),
-        }
-    }
-
-    /// The value of a metric of [`METRICS`].
-    pub fn metric(&self, name: &str) -> Option<f64> {
-        match name {
-            "theta_error_integral" => Some(self.theta_error_integral),
-            "concentration_error_integral" => Some(self.concentration_error_integral),
-            "chi3_error_integral" => Some(self.chi3_error_integral),
-            "theta_error_t100" => self.theta_error_t100,
-            "theta_error_t300" => self.theta_error_t300,
-            "concentration_error_t100" => self.concentration_error_t100,
-            "concentration_error_t300" => self.concentration_error_t300,
-            _ => None,
-        }
-    }
 }
 
 /// The scenario a variant and a seed run: the measure override and the UAV jitter.

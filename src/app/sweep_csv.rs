@@ -9,7 +9,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::sweep::{SweepRow, SweepStats, TimingRow, METRICS};
+use super::sweep_rows::{SweepRow, TimingRow, METRICS};
+use super::sweep_stats::SweepStats;
 use super::AppError;
 use crate::io::csv_table::{CsvText, Shortest, Table};
 
@@ -270,6 +271,12 @@ pub(crate) fn parse_timing_csv(text: &str, path: &Path) -> Result<Vec<TimingRow>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The metric columns of `runs.csv` are [`METRICS`], in order, after strategy and seed.
+    #[test]
+    fn runs_columns_hold_the_metrics_in_order() {
+        assert_eq!(RUNS_COLS[2..2 + METRICS.len()], METRICS);
+    }
 
     fn row(strategy: &str, seed: u64) -> SweepRow {
         SweepRow {

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::sweep::SweepRow;
+use super::sweep_rows::SweepRow;
 use crate::report::render_atomic;
 
 /// One horizontal box per strategy: quartiles, whiskers at the 1.5 IQR fences

@@ -5,7 +5,10 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use statrs::distribution::{Continuous, ContinuousCDF, Normal, StudentsT};
 
-use super::sweep::{SweepRow, SweepStats, METRICS};
+use super::sweep_rows::{SweepRow, METRICS};
+
+/// Per strategy (sorted by label), per metric.
+pub type SweepStats = BTreeMap<String, BTreeMap<String, Stat>>;
 
 /// Mean, spread and 95 % t-interval of one metric of one strategy.
 #[derive(Clone, Debug, PartialEq, Serialize)]

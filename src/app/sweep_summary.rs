@@ -8,8 +8,8 @@
 //! exact for it; one sample (`n = 1`) has no interval and gives `NoInterval`.
 use std::fmt;
 
-use super::sweep::SweepStats;
 use super::sweep_stats::Stat;
+use super::sweep_stats::SweepStats;
 
 /// The control strategy every row is compared with.
 pub const CONTROL: &str = "random_cost";

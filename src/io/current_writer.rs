@@ -8,9 +8,10 @@
 //! written in pure Rust ([`super::nc_out`]). Used by the tests and by the example
 //! generator; [`super::netcdf_reader`] reads it back.
 use super::nc_out::write_netcdf_atomic;
+pub use super::nc_out::CfWriteError;
 use crate::geo::{Epoch, LocalFrame};
 use crate::process::FlowField;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Fill value of packed `i16` data (the NetCDF default short fill).
 pub const I16_FILL: i16 = -32767;
@@ -59,22 +60,6 @@ pub enum Packing {
 pub struct Pack {
     pub scale_factor: f64,
     pub add_offset: f64,
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum CfWriteError {
-    #[error("cannot write {path}: {source}")]
-    Netcdf {
-        path: PathBuf,
-        source: netcdf_writer::Error,
-    },
-    #[error("cannot move {path} into place (or write its temporary file): {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{path}: {reason}")]
-    Invalid { path: PathBuf, reason: String },
 }
 
 /// Packing that maps the finite range of `data` into ±32000.

@@ -10,13 +10,30 @@
 //! as CF §2.5.1 requires. The whole file is encoded in memory and then written with
 //! the crate's one atomic-write helper ([`super::atomic::write_bytes`]).
 use super::atomic::write_bytes;
-use super::current_writer::CfWriteError;
 use netcdf_writer::{
     DimensionId, NcAttrValue, NcFileBuilder, NcFillValueType, NcWriteOptions, NcWriteType,
     VariableId,
 };
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Why a CF file could not be written: the encoder, the atomic move into place, or
+/// data that does not fit the file (the reason names what).
+#[derive(Debug, thiserror::Error)]
+pub enum CfWriteError {
+    #[error("cannot write {path}: {source}")]
+    Netcdf {
+        path: PathBuf,
+        source: netcdf_writer::Error,
+    },
+    #[error("cannot move {path} into place (or write its temporary file): {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+}
 
 pub(crate) use netcdf_writer::Error as NcError;
 
