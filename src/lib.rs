@@ -5,7 +5,7 @@
 //! - [`process`]: `ċ = A(t) c + B(t) θ` (5), driven by a current and moving sources;
 //! - [`sensing`]: `y = C(q) c` (7)–(9);
 //! - [`costmap`]: the cost `U_kmn` (35)–(41);
-//! - [`planning`]: the receding-horizon MILP (42);
+//! - [`planning`]: the receding-horizon planner of (42): the exact fleet planner, the MILP, the joint DP;
 //! - [`estimation`]: the adaptive observer (18)–(24) with the Riccati gain (33)–(34);
 //! - [`vehicle`]: UAV dynamics (11)–(12) and the tracking controller (15);
 //! - [`simulation`]: the closed loop of Section IV and its strategies.

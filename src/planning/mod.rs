@@ -18,8 +18,12 @@
 //! Solvers see the map affinely normalised to `[0, 1]` ([`CostMap::normalized`]); this
 //! leaves the minimiser unchanged because every plan has exactly `N·N_H` terms.
 //!
-//! - [`MilpPlanner`] (`milp.rs`): the MILP in network-flow form, HiGHS or microlp.
-//! - [`ExactPlanner`] (`exact.rs`): dynamic programming, the test oracle.
+//! - [`FleetPlanner`] (`fleet/`): exact for any number of UAVs, by a Lagrangian bound
+//!   over the separation windows and branch and bound on conflicts; the default.
+//! - [`MilpPlanner`] (`milp.rs`): the MILP in network-flow form, HiGHS (feature
+//!   `highs`) or microlp; cross-checks.
+//! - [`ExactPlanner`] (`exact.rs`): dynamic programming over the joint state, the test
+//!   oracle for N ≤ 2 (per-UAV state graphs in `state_graph.rs`).
 //! - [`check_plan`] (`check.rs`): independent constraint checker.
 //! - [`RecedingPlanner`] (`receding.rs`): warm starts, keeps the last plan, never
 //!   returns without a flyable plan ([`fallback_plan`]).
