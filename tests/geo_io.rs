@@ -359,7 +359,7 @@ fn mission_files_follow_the_formats() {
 #[cfg(feature = "netcdf")]
 mod netcdf_files {
     use super::*;
-    use crate::support::Nc;
+    use crate::support::{epoch, forcing_request, Nc, LAT0, LON0};
     use netcdf_writer::{NcAttrValue, NcFileBuilder, NcWriteOptions};
     use spillsense::io::cf_writer::{
         write_estimate_netcdf, write_tracks_netcdf, CfMetadata, EstimateSeries, TrackSeries,
@@ -371,26 +371,12 @@ mod netcdf_files {
     use spillsense::io::FillPolicy;
     use spillsense::process::{FlowField, PaperFlow};
 
-    const LAT0: f64 = 60.0;
-    const LON0: f64 = 5.0;
-
-    fn epoch() -> Epoch {
-        Epoch::parse("2026-12-14T10:00:00Z").unwrap()
-    }
-
     fn axis(a: f64, step: f64, n: usize) -> Vec<f64> {
         (0..n).map(|k| a + k as f64 * step).collect()
     }
 
-    fn request<'a>(frame: &'a LocalFrame, window: [f64; 2]) -> ForcingRequest<'a> {
-        ForcingRequest {
-            frame,
-            epoch: epoch(),
-            grid: Grid::new(9, 9, 50.0),
-            spacing: None,
-            window,
-            fill: FillPolicy::Error,
-        }
+    fn request(frame: &LocalFrame, window: [f64; 2]) -> ForcingRequest<'_> {
+        forcing_request(frame, window, FillPolicy::Error)
     }
 
     /// A field linear in lat, lon (0…360, about 359° E) and t (grid components, m/s).

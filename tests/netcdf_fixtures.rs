@@ -20,12 +20,11 @@
 mod support;
 
 use serde_json::Value;
-use spillsense::geo::{Epoch, LocalFrame};
-use spillsense::grid::Grid;
-use spillsense::io::netcdf_reader::{read_current, Forcing, ForcingRequest};
+use spillsense::geo::LocalFrame;
+use spillsense::io::netcdf_reader::{read_current, Forcing};
 use spillsense::io::FillPolicy;
 use std::path::{Path, PathBuf};
-use support::Nc;
+use support::{forcing_request, Nc};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -50,22 +49,6 @@ fn floats(v: &Value) -> Vec<f64> {
 /// Values with `None` where numpy masked them.
 fn masked(v: &Value) -> Vec<Option<f64>> {
     v.as_array().unwrap().iter().map(|x| x.as_f64()).collect()
-}
-
-/// Scenario `t = 0` (the fixtures' time units are hours since 2026-12-14 00:00).
-fn epoch() -> Epoch {
-    Epoch::parse("2026-12-14T10:00:00Z").unwrap()
-}
-
-fn request(frame: &LocalFrame, window: [f64; 2], fill: FillPolicy) -> ForcingRequest<'_> {
-    ForcingRequest {
-        frame,
-        epoch: epoch(),
-        grid: Grid::new(9, 9, 50.0),
-        spacing: None,
-        window,
-        fill,
-    }
 }
 
 /// Lower index and fraction of `v` on an ascending axis.
@@ -240,7 +223,7 @@ fn classic_float32_current_resamples_as_computed_from_numpy() {
     let frame = LocalFrame::new(60.015, 4.91, 0.0);
     let f = read_current(
         &data("classic_current.nc"),
-        &request(&frame, [-3600.0, 7200.0], FillPolicy::Error),
+        &forcing_request(&frame, [-3600.0, 7200.0], FillPolicy::Error),
     )
     .unwrap();
     assert_eq!(
@@ -264,9 +247,12 @@ fn classic_float32_current_resamples_as_computed_from_numpy() {
 fn classic_fill_value_in_the_region_is_named() {
     let frame = LocalFrame::new(60.0, 5.0, 0.0);
     let path = data("classic_current.nc");
-    let e = read_current(&path, &request(&frame, [0.0, 3600.0], FillPolicy::Error))
-        .unwrap_err()
-        .to_string();
+    let e = read_current(
+        &path,
+        &forcing_request(&frame, [0.0, 3600.0], FillPolicy::Error),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("classic_current.nc"), "{e}");
     assert!(e.contains("`uo` has a missing value"), "{e}");
     // The place reported is the output node whose cell holds the filled file node.
@@ -274,7 +260,7 @@ fn classic_fill_value_in_the_region_is_named() {
     assert!(e.contains("scenario t = 3600 s"), "{e}");
     let f = read_current(
         &path,
-        &request(&frame, [0.0, 3600.0], FillPolicy::ValidNeighbours),
+        &forcing_request(&frame, [0.0, 3600.0], FillPolicy::ValidNeighbours),
     )
     .unwrap();
     assert!(
@@ -302,7 +288,7 @@ fn packed_int16_current_unpacks_within_half_a_quantum() {
     let frame = LocalFrame::new(59.981, 4.961, 0.0);
     let f = read_current(
         &data("packed_current.nc"),
-        &request(&frame, [0.0, 7200.0], FillPolicy::Error),
+        &forcing_request(&frame, [0.0, 7200.0], FillPolicy::Error),
     )
     .unwrap();
     assert_eq!(f.flow.t.len, 3);
@@ -335,7 +321,7 @@ fn packed_fill_value_in_the_region_is_named() {
     let frame = LocalFrame::new(60.0, 5.0, 0.0);
     let e = read_current(
         &data("packed_current.nc"),
-        &request(&frame, [0.0, 3600.0], FillPolicy::Error),
+        &forcing_request(&frame, [0.0, 3600.0], FillPolicy::Error),
     )
     .unwrap_err()
     .to_string();
@@ -357,7 +343,7 @@ fn compressed_chunked_forecast_current_reads() {
     let frame = LocalFrame::new(60.0, 5.0, 0.0);
     let f = read_current(
         &data("forecast_current.nc"),
-        &request(&frame, [-3600.0, 10800.0], FillPolicy::Error),
+        &forcing_request(&frame, [-3600.0, 10800.0], FillPolicy::Error),
     )
     .unwrap();
     assert_eq!(
@@ -394,7 +380,10 @@ fn damaged_files_are_errors_naming_the_file() {
     let empty = dir.path().join("empty.nc");
     std::fs::write(&empty, b"").unwrap();
     for p in [&cut, &junk, &empty] {
-        let r = read_current(p, &request(&frame, [0.0, 3600.0], FillPolicy::Error));
+        let r = read_current(
+            p,
+            &forcing_request(&frame, [0.0, 3600.0], FillPolicy::Error),
+        );
         let e = r.expect_err("a damaged file must not read").to_string();
         assert!(e.contains(&*p.to_string_lossy()), "{e}");
     }

@@ -7,7 +7,7 @@ mod support;
 
 use netcdf_reader::NcAttrValue;
 use serde_json::Value;
-use spillsense::geo::{Epoch, LocalFrame};
+use spillsense::geo::LocalFrame;
 use spillsense::grid::Grid;
 use spillsense::io::cf_writer::{
     write_estimate_netcdf, write_tracks_netcdf, CfMetadata, EstimateSeries, TrackSeries,
@@ -17,14 +17,7 @@ use spillsense::io::current_writer::{
 };
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use support::Nc;
-
-const LAT0: f64 = 60.0;
-const LON0: f64 = 5.0;
-
-fn epoch() -> Epoch {
-    Epoch::parse("2026-12-14T10:00:00Z").unwrap()
-}
+use support::{epoch, Nc, LAT0, LON0};
 
 fn meta() -> CfMetadata<'static> {
     CfMetadata {

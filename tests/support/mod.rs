@@ -1,9 +1,40 @@
-//! Reading NetCDF files in tests with the pure-Rust reader the crate uses: text and
-//! numeric attributes, dimension names, and values promoted to `f64`. Every accessor
+//! Shared test fixtures: the test frames' origin and epoch, a forcing request, and
+//! reading NetCDF files with the pure-Rust reader the crate uses (text and numeric
+//! attributes, dimension names, values promoted to `f64`). Every accessor
 //! panics with the file and the name when something is absent (a test failure).
 #![allow(dead_code)]
 use netcdf_reader::{NcAttrValue, NcFile, NcVariable};
+use spillsense::geo::{Epoch, LocalFrame};
+use spillsense::grid::Grid;
+use spillsense::io::netcdf_reader::ForcingRequest;
+use spillsense::io::FillPolicy;
 use std::path::{Path, PathBuf};
+
+/// The geodetic origin of the test frames, degrees (a point off western Norway).
+pub const LAT0: f64 = 60.0;
+pub const LON0: f64 = 5.0;
+
+/// Scenario `t = 0` of every test file (the C-written fixtures count hours since
+/// 2026-12-14 00:00).
+pub fn epoch() -> Epoch {
+    Epoch::parse("2026-12-14T10:00:00Z").unwrap()
+}
+
+/// A forcing request on the paper grid (9×9 nodes at 50 m) over `window` seconds.
+pub fn forcing_request(
+    frame: &LocalFrame,
+    window: [f64; 2],
+    fill: FillPolicy,
+) -> ForcingRequest<'_> {
+    ForcingRequest {
+        frame,
+        epoch: epoch(),
+        grid: Grid::new(9, 9, 50.0),
+        spacing: None,
+        window,
+        fill,
+    }
+}
 
 pub struct Nc {
     pub path: PathBuf,
