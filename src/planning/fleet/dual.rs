@@ -21,22 +21,22 @@ use super::problem::{Fleet, Mask};
 /// Steps without a better bound before the step factor `μ` is halved.
 const STALL: usize = 8;
 
-/// The best multipliers found, their bound, and the best plan repaired on the way.
+/// What the search needs of the best multipliers `λ*` found: the priced costs, `Σ λ*`
+/// and the bound `L(λ*)`.
 pub(crate) struct Dual {
-    /// `λ[k·W + w]` for steps `k = 1..=N_H` (row 0 unused).
-    pub lambda: Vec<f64>,
-    /// The priced costs `U + π(λ)`, laid out like [`Fleet::cost`].
+    /// The priced costs `U + π(λ*)`, laid out like [`Fleet::cost`].
     pub priced: Vec<f64>,
-    /// `Σ λ`.
+    /// `Σ λ*`.
     pub lambda_sum: f64,
     pub bound: f64,
     pub iterations: usize,
 }
 
-/// `U + π(λ)` on the layout of [`Fleet::cost`].
-pub(crate) fn priced_costs(fleet: &Fleet, lambda: &[f64]) -> Vec<f64> {
-    let mut c = fleet.cost.clone();
-    let Some(w) = &fleet.windows else { return c };
+/// `U + π(λ)` into `c`, on the layout of [`Fleet::cost`]; `λ[k·W + w]` for steps
+/// `k = 1..=N_H` (row 0 unused).
+fn price_into(fleet: &Fleet, lambda: &[f64], c: &mut [f64]) {
+    c.copy_from_slice(&fleet.cost);
+    let Some(w) = &fleet.windows else { return };
     for k in 1..=fleet.horizon {
         let row = &lambda[k * w.count..(k + 1) * w.count];
         for a in 0..fleet.n_areas {
@@ -44,7 +44,6 @@ pub(crate) fn priced_costs(fleet: &Fleet, lambda: &[f64]) -> Vec<f64> {
             c[k * fleet.n_areas + a] += p;
         }
     }
-    c
 }
 
 /// Keep `best` as the cheaper of itself and `cand`.
@@ -74,8 +73,8 @@ pub(crate) fn ascend(
     let mut lambda = vec![0.0; (fleet.horizon + 1) * n_w];
     let order: Vec<usize> = (0..n).collect();
     let reverse: Vec<usize> = (0..n).rev().collect();
+    let mut priced = fleet.cost.clone();
     let mut best = Dual {
-        lambda: lambda.clone(),
         priced: fleet.cost.clone(),
         lambda_sum: 0.0,
         bound: f64::NEG_INFINITY,
@@ -85,7 +84,7 @@ pub(crate) fn ascend(
     let mut stall = 0;
     let mut usage = vec![0u32; lambda.len()];
     for it in 0..max_iter.max(1) {
-        let priced = priced_costs(fleet, &lambda);
+        price_into(fleet, &lambda, &mut priced);
         let lambda_sum: f64 = lambda.iter().sum();
         let mut paths = Vec::with_capacity(n);
         for i in 0..n {
@@ -104,8 +103,7 @@ pub(crate) fn ascend(
         let l = paths.iter().map(|p| p.cost).sum::<f64>() - lambda_sum;
         if l > best.bound + 1e-12 {
             best.bound = l;
-            best.lambda.clone_from(&lambda);
-            best.priced.clone_from(&priced);
+            best.priced.copy_from_slice(&priced);
             best.lambda_sum = lambda_sum;
             stall = 0;
         } else {
