@@ -118,15 +118,11 @@ fn split_solution(s: &ObserverSettings, t_end: f64, h: f64) -> (f64, [f64; 2], [
     }
     let mut chat = [0.0; 2];
     obs.c_hat(&mut chat);
+    let p3 = obs.p3.to_dense();
     (
         obs.theta_hat[0],
         chat,
-        [
-            obs.p3[(0, 0)],
-            obs.p3[(0, 1)],
-            obs.p3[(1, 0)],
-            obs.p3[(1, 1)],
-        ],
+        [p3[(0, 0)], p3[(0, 1)], p3[(1, 0)], p3[(1, 1)]],
     )
 }
 

@@ -1,7 +1,9 @@
 //! State and parameter estimation, Section III-B: the adaptive observer of Zhang
 //! (2002) with the Riccati gain (33)–(34).
+pub mod covariance;
 mod observer;
 mod settings;
 
+pub use covariance::{Covariance, CovarianceChoice};
 pub use observer::{AdaptiveObserver, ObserverError};
 pub use settings::ObserverSettings;

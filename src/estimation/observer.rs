@@ -36,7 +36,9 @@
 //! only the small `m × m` and `N_θ × N_θ` factorisations.
 use faer::{Mat, Side};
 
+use super::covariance::{self, Covariance, DenseCovariance};
 use super::ObserverSettings;
+use crate::grid::Grid;
 use crate::process::Operators;
 use crate::sensing::{MeasurementMatrix, SensorRow};
 
@@ -63,21 +65,18 @@ pub struct AdaptiveObserver {
     pub psi: Mat<f64>,
     /// `θ̂` (24).
     pub theta_hat: Vec<f64>,
-    /// `P₃` (34), `n × n`.
-    pub p3: Mat<f64>,
+    /// `P₃` (34): dense (`n × n`) or localized, `observer.covariance`.
+    pub p3: Box<dyn Covariance>,
     ws: Workspace,
     steps: usize,
 }
 
 struct Workspace {
-    // RK4 stages for z (n), Ψ (n×p) and P (n×n), and the stage argument.
+    // RK4 stages for z (n) and Ψ (n×p), and the stage argument (P₃ has its own).
     kz: [Vec<f64>; 4],
     kpsi: [Mat<f64>; 4],
-    kp: [Mat<f64>; 4],
     z_arg: Vec<f64>,
     psi_arg: Mat<f64>,
-    p_arg: Mat<f64>,
-    ap: Mat<f64>,
     // Measurement update: active rows, P Cᵀ (n × m), S (m × m), K (n × m).
     rows: Vec<SensorRow>,
     pct: Mat<f64>,
@@ -88,7 +87,8 @@ struct Workspace {
 }
 
 impl AdaptiveObserver {
-    /// Table III initial values: `Ψ(0) = 0`, `ẑ(0) = 0`, `θ̂(0)`, `P₃(0) = p I`.
+    /// Table III initial values: `Ψ(0) = 0`, `ẑ(0) = 0`, `θ̂(0)`, `P₃(0) = p I`, with
+    /// the dense `P₃` (any `n`; tests and the reference).
     pub fn new(
         settings: &ObserverSettings,
         n: usize,
@@ -96,22 +96,45 @@ impl AdaptiveObserver {
         max_rows: usize,
         t0: f64,
     ) -> Self {
+        let p3 = Box::new(DenseCovariance::new(n, settings.p3_initial));
+        Self::with_covariance(settings, p3, n_theta, max_rows, t0)
+    }
+
+    /// As [`Self::new`] on `grid`, with the `P₃` that `observer.covariance` selects.
+    pub fn on_grid(
+        settings: &ObserverSettings,
+        grid: &Grid,
+        n_theta: usize,
+        max_rows: usize,
+        t0: f64,
+    ) -> Self {
+        let p3 = covariance::build(
+            settings.covariance,
+            settings.localization_radius,
+            grid,
+            settings.p3_initial,
+        );
+        Self::with_covariance(settings, p3, n_theta, max_rows, t0)
+    }
+
+    /// Table III initial values with a given `P₃(0)`.
+    pub fn with_covariance(
+        settings: &ObserverSettings,
+        p3: Box<dyn Covariance>,
+        n_theta: usize,
+        max_rows: usize,
+        t0: f64,
+    ) -> Self {
+        let n = p3.n();
         let mut theta_hat = vec![0.0; n_theta];
         for (t, v) in theta_hat.iter_mut().zip(&settings.theta_initial) {
             *t = *v;
         }
-        let mut p3 = Mat::zeros(n, n);
-        for i in 0..n {
-            p3[(i, i)] = settings.p3_initial;
-        }
         let ws = Workspace {
             kz: std::array::from_fn(|_| vec![0.0; n]),
             kpsi: std::array::from_fn(|_| Mat::zeros(n, n_theta)),
-            kp: std::array::from_fn(|_| Mat::zeros(n, n)),
             z_arg: vec![0.0; n],
             psi_arg: Mat::zeros(n, n_theta),
-            p_arg: Mat::zeros(n, n),
-            ap: Mat::zeros(n, n),
             rows: Vec::with_capacity(max_rows),
             pct: Mat::zeros(n, max_rows),
             kt: Mat::zeros(max_rows, n),
@@ -180,53 +203,41 @@ impl AdaptiveObserver {
         Ok(())
     }
 
-    /// Smallest eigenvalue of `P₃`; an error if it is not positive.
+    /// [`Covariance::check`] of `P₃` (dense: its smallest eigenvalue; localized: its
+    /// smallest diagonal entry); an error if it is not positive.
     pub fn check_p3(&self) -> Result<f64, ObserverError> {
-        let ev = self.p3.self_adjoint_eigenvalues(Side::Lower).map_err(|_| {
-            ObserverError::Decomposition {
+        self.p3
+            .check()
+            .map_err(|v| ObserverError::NotPositiveDefinite {
                 t: self.t,
-                what: "eigenvalues of P₃",
-            }
-        })?;
-        let lmin = ev.first().copied().unwrap_or(f64::NAN);
-        if !(lmin > 0.0) {
-            return Err(ObserverError::NotPositiveDefinite {
-                t: self.t,
-                lambda_min: lmin,
-            });
-        }
-        Ok(lmin)
+                lambda_min: v,
+            })
     }
 
-    /// The time flow `𝒜(h)` by RK4.
+    /// `diag P₃` (the variance of `ẑ`, m⁻⁴… in the units of `c` squared) into `out`.
+    pub fn variance(&self, out: &mut [f64]) {
+        self.p3.diagonal(out)
+    }
+
+    /// The time flow `𝒜(h)` by RK4 (`P₃`'s own flow in [`Covariance::predict`]; it
+    /// does not depend on `ẑ` or `Ψ`).
     fn predict(&mut self, ops: [&Operators; 3], h: f64) {
         let n = self.n();
         let p = self.theta_hat.len();
-        let q = self.settings.q;
         let ws = &mut self.ws;
         let stage_ops = [ops[0], ops[1], ops[1], ops[2]];
         let coef = [0.0, 0.5, 0.5, 1.0];
         for s in 0..4 {
             let o = stage_ops[s];
             // Stage argument = state + coef·h·k_{s−1}.
-            let (kz_prev, kpsi_prev, kp_prev) = if s == 0 {
-                (None, None, None)
-            } else {
-                (Some(s - 1), Some(s - 1), Some(s - 1))
-            };
+            let prev = if s == 0 { None } else { Some(s - 1) };
             for i in 0..n {
-                ws.z_arg[i] = self.z_hat[i] + kz_prev.map_or(0.0, |k| coef[s] * h * ws.kz[k][i]);
+                ws.z_arg[i] = self.z_hat[i] + prev.map_or(0.0, |k| coef[s] * h * ws.kz[k][i]);
             }
             for j in 0..p {
                 for i in 0..n {
-                    ws.psi_arg[(i, j)] = self.psi[(i, j)]
-                        + kpsi_prev.map_or(0.0, |k| coef[s] * h * ws.kpsi[k][(i, j)]);
-                }
-            }
-            for j in 0..n {
-                for i in 0..n {
-                    ws.p_arg[(i, j)] =
-                        self.p3[(i, j)] + kp_prev.map_or(0.0, |k| coef[s] * h * ws.kp[k][(i, j)]);
+                    ws.psi_arg[(i, j)] =
+                        self.psi[(i, j)] + prev.map_or(0.0, |k| coef[s] * h * ws.kpsi[k][(i, j)]);
                 }
             }
             // k_z = A z + g
@@ -241,14 +252,6 @@ impl AdaptiveObserver {
                     ws.kpsi[s][(i, j)] += o.b[(i, j)];
                 }
             }
-            // k_P = A P + (A P)ᵀ + Q
-            o.a.mul_mat(ws.p_arg.as_ref(), ws.ap.as_mut());
-            for j in 0..n {
-                for i in 0..n {
-                    ws.kp[s][(i, j)] = ws.ap[(i, j)] + ws.ap[(j, i)];
-                }
-                ws.kp[s][(j, j)] += q;
-            }
         }
         let w = [h / 6.0, h / 3.0, h / 3.0, h / 6.0];
         for s in 0..4 {
@@ -260,13 +263,9 @@ impl AdaptiveObserver {
                     self.psi[(i, j)] += w[s] * ws.kpsi[s][(i, j)];
                 }
             }
-            for j in 0..n {
-                for i in 0..n {
-                    self.p3[(i, j)] += w[s] * ws.kp[s][(i, j)];
-                }
-            }
         }
-        symmetrize(&mut self.p3);
+        // k_P = A P + (A P)ᵀ + Q
+        self.p3.predict(ops, self.settings.q, h);
     }
 
     /// `ℳ_z(τ)`: the exact measurement flow of `ẑ`, `Ψ`, `P₃` (a Kalman update with
@@ -306,11 +305,8 @@ impl AdaptiveObserver {
             return Ok(());
         }
         // P Cᵀ (n × m) and S = C P Cᵀ + (R/τ) I.
-        for (k, r) in ws.rows.iter().enumerate() {
-            for i in 0..n {
-                ws.pct[(i, k)] = r.iter().map(|(j, w)| w * self.p3[(i, j)]).sum();
-            }
-        }
+        self.p3
+            .times_ct(&ws.rows, ws.pct.as_mut().subcols_mut(0, m));
         let mut s = Mat::<f64>::zeros(m, m);
         for (a, ra) in ws.rows.iter().enumerate() {
             for b in 0..m {
@@ -358,15 +354,11 @@ impl AdaptiveObserver {
             }
         }
         // P ← P − K (P Cᵀ)ᵀ  (= P − K S Kᵀ).
-        faer::linalg::matmul::matmul(
-            self.p3.as_mut(),
-            faer::Accum::Add,
+        self.p3.downdate(
             ws.k.as_ref().subcols(0, m),
-            ws.pct.as_ref().subcols(0, m).transpose(),
-            -1.0,
-            faer::Par::Seq,
+            ws.pct.as_ref().subcols(0, m),
+            &ws.rows,
         );
-        symmetrize(&mut self.p3);
         Ok(())
     }
 
@@ -424,16 +416,5 @@ impl AdaptiveObserver {
         }
         self.theta_hat.copy_from_slice(&out);
         Ok(())
-    }
-}
-
-fn symmetrize(p: &mut Mat<f64>) {
-    let n = p.nrows();
-    for j in 0..n {
-        for i in (j + 1)..n {
-            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = v;
-            p[(j, i)] = v;
-        }
     }
 }

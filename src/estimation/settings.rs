@@ -2,6 +2,8 @@
 //! gives as multiples of the identity are scalars here.
 use serde::{Deserialize, Serialize};
 
+use super::covariance::CovarianceChoice;
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverSettings {
@@ -19,7 +21,18 @@ pub struct ObserverSettings {
     /// measurement terms exactly, so the step is set by accuracy, not stability; the
     /// step-halving test in `tests/observer.rs` supports the default 0.1 s.
     pub dt: f64,
+    /// Representation of `P₃`: `auto` (dense up to
+    /// [`super::covariance::AUTO_DENSE_MAX_STATES`] states, localized above), `dense`
+    /// (the reference) or `localized` (`estimation::covariance`).
+    pub covariance: CovarianceChoice,
+    /// Radius `L` of the localized `P₃`, in grid nodes (Chebyshev distance): entries
+    /// of nodes more than `L` apart are dropped. Memory and cost grow as `(2L + 1)²`.
+    pub localization_radius: usize,
 }
+
+/// Default radius `L` of the localized `P₃` (nodes); the convergence sequence in
+/// `tests/covariance.rs` and `BENCHMARKS.md` supports it.
+pub const DEFAULT_LOCALIZATION_RADIUS: usize = 4;
 
 impl Default for ObserverSettings {
     fn default() -> Self {
@@ -30,6 +43,8 @@ impl Default for ObserverSettings {
             gamma: 1.0,
             theta_initial: Vec::new(),
             dt: 0.1,
+            covariance: CovarianceChoice::Auto,
+            localization_radius: DEFAULT_LOCALIZATION_RADIUS,
         }
     }
 }
@@ -52,6 +67,12 @@ impl ObserverSettings {
                     ),
                 ));
             }
+        }
+        if self.localization_radius == 0 {
+            return Err((
+                "localization_radius".into(),
+                "must be at least 1 node (0 would keep only the variances)".into(),
+            ));
         }
         if let Some(v) = self.theta_initial.iter().find(|v| !v.is_finite()) {
             return Err(("theta_initial".into(), format!("must be finite, got {v}")));

@@ -43,6 +43,11 @@ pub struct RunOptions {
     pub seed_offset: u64,
 }
 
+/// Largest `n` for which the loop keeps `P₃` history as dense matrices for the
+/// Gramian cost map's prior `Π = blkdiag(P₃⁻¹, …)` (a 2000² matrix is 32 MB; the
+/// Gramian map itself is `O((n + N_θ)³)` per area and impractical well before that).
+pub const DENSE_PRIOR_MAX_STATES: usize = 2000;
+
 /// Run one strategy on a scenario.
 pub fn run(
     s: &Scenario,
@@ -123,7 +128,7 @@ pub fn run(
             (cm, y)
         };
 
-    let mut obs = AdaptiveObserver::new(&s.observer, n, p, rows, 0.0);
+    let mut obs = AdaptiveObserver::on_grid(&s.observer, &grid, p, rows, 0.0);
     let info = RunInfo {
         strategy: name.clone(),
         n_uavs: n_sensors,
@@ -157,7 +162,9 @@ pub fn run(
     let mut chat = vec![0.0; n];
     let (mut m0, mut y0) = measure(&q, &c, &mut rng);
     let mut past: VecDeque<(f64, MeasurementMatrix)> = VecDeque::new();
-    let mut p3_hist: VecDeque<(f64, Mat<f64>)> = VecDeque::new();
+    // P₃ history for the Gramian cost map's prior: the dense P₃, or a localized one
+    // expanded up to DENSE_PRIOR_MAX_STATES states (above that the map uses P₃(0)).
+    let mut p3_hist: VecDeque<(f64, Option<Mat<f64>>)> = VecDeque::new();
     let mut paths: Vec<Vec<[f64; 2]>> = q.iter().map(|&x| vec![x]).collect();
     let mut summary = RunSummary::default();
     let mut plan_status: Option<PlanStatus> = None;
@@ -208,7 +215,8 @@ pub fn run(
                 observers: &mut [&mut dyn Observe]| {
         if k % record_every == 0 || k == steps {
             let rp = refs_at(refs, t, q);
-            let var: Vec<f64> = (0..obs.n()).map(|i| obs.p3[(i, i)]).collect();
+            let mut var = vec![0.0; obs.n()];
+            obs.variance(&mut var);
             let rec = StepRecord {
                 t,
                 theta: &theta,
@@ -262,7 +270,12 @@ pub fn run(
             }
         }
         if k % tick_every == 0 {
-            p3_hist.push_back((t, obs.p3.clone()));
+            let dense = obs
+                .p3
+                .dense()
+                .cloned()
+                .or_else(|| (n <= DENSE_PRIOR_MAX_STATES).then(|| obs.p3.to_dense()));
+            p3_hist.push_back((t, dense));
             let t0 = (t - cm_set.t_past).max(0.0);
             while p3_hist.len() > 1 && p3_hist[1].0 <= t0 + 1e-9 {
                 p3_hist.pop_front();
@@ -280,8 +293,8 @@ pub fn run(
                     uavs: &uavs,
                     references: &refs_now,
                     past: &past_v,
-                    prior_p3: p3_hist.front().map(|(_, m)| m),
-                    p3: &obs.p3,
+                    prior_p3: p3_hist.front().and_then(|(_, m)| m.as_ref()),
+                    p3: &*obs.p3,
                     psi: &obs.psi,
                 };
                 if let Some(ev) = strategy.replan(&ctx, &mut refs) {

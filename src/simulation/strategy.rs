@@ -1,6 +1,7 @@
 //! The sampling strategy: how the UAV references come about. The closed loop asks a
 //! strategy for initial references at `t = 0` and lets it replace them at every
 //! planner tick `t = k D_t`; it never knows what stands behind them.
+use crate::estimation::Covariance;
 use std::sync::Arc;
 
 use faer::Mat;
@@ -28,10 +29,11 @@ pub struct PlanContext<'a> {
     pub references: &'a [Arc<dyn Reference>],
     /// Measurements taken since `max(0, t − T_H)`: `(τ, C(q(τ)))` every quadrature step.
     pub past: &'a [(f64, MeasurementMatrix)],
-    /// The observer's `P₃` at `max(0, t − T_H)` (the prior at the Gramian's reference time).
+    /// The observer's `P₃` at `max(0, t − T_H)` (the prior at the Gramian's reference
+    /// time), when `P₃` is dense.
     pub prior_p3: Option<&'a Mat<f64>>,
     /// The observer's `P₃(t)` and `Ψ(t)` now.
-    pub p3: &'a Mat<f64>,
+    pub p3: &'a dyn Covariance,
     pub psi: &'a Mat<f64>,
 }
 
