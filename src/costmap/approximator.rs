@@ -24,8 +24,9 @@ use super::gramian::{GramianWorkspace, Plan};
 use super::map::{CostMap, CostMapError};
 use super::measure::{MeasureWorkspace, Spectrum};
 use super::settings::{CostMapSettings, Measure};
+use crate::estimation::Covariance;
 use crate::process::ProcessModel;
-use crate::sensing::{MeasurementMatrix, SensorModel};
+use crate::sensing::{MeasurementMatrix, SensorModel, SensorRow};
 
 /// What the cost approximator needs from the rest of the loop at time `t`.
 #[derive(Clone, Copy)]
@@ -48,6 +49,14 @@ pub struct CostMapInput<'a> {
     /// Compute the spectrum of every `W̃ᵏ_mn` for the diagnostics (one symmetric
     /// eigenvalue problem per area and step; always done for `InverseSigmaMin`).
     pub spectrum: bool,
+    /// The observer's `P₃(t)` now, dense or localized: the filter engine's prior of
+    /// `z` ([`super::filter`]); `None` for `p3_initial · I`.
+    pub covariance: Option<&'a dyn Covariance>,
+    /// `G_past = ∫_{t₀}^{t} (CΨ)ᵀ(CΨ) dτ` (`N_θ × N_θ`), the leak rates' information
+    /// from the past horizon, for the filter engine; `None` for none.
+    pub theta_information: Option<MatRef<'a, f64>>,
+    /// `Q₃ = q I` of (34) (Table III: 1), the filter engine's random walk of `z`.
+    pub q: f64,
 }
 
 impl<'a> CostMapInput<'a> {
@@ -62,6 +71,9 @@ impl<'a> CostMapInput<'a> {
             p3_initial: 100.0,
             psi: None,
             spectrum: false,
+            covariance: None,
+            theta_information: None,
+            q: 1.0,
         }
     }
 }
@@ -181,11 +193,40 @@ struct AreaResult {
     spectra: Vec<Spectrum>,
 }
 
-/// The cost map `U_kmn` of `settings.measure` at `input.t`.
+/// `−Σ_rows ‖row · Ψ(t + k D_t)‖²` for each step `k` (the sensitivity measure).
+pub(crate) fn sensitivity_values(
+    rows: &[SensorRow],
+    psi_future: &[Mat<f64>],
+    p: usize,
+) -> Vec<f64> {
+    psi_future
+        .iter()
+        .map(|psi| {
+            let e: f64 = rows
+                .iter()
+                .map(|row| {
+                    (0..p)
+                        .map(|c| {
+                            let v: f64 = row.iter().map(|(j, w)| w * psi[(j, c)]).sum();
+                            v * v
+                        })
+                        .sum::<f64>()
+                })
+                .sum();
+            -e
+        })
+        .collect()
+}
+
+/// The cost map `U_kmn` of `settings.measure` at `input.t`, by the engine
+/// `settings.engine` selects for the model's size ([`super::filter`] or the Gramians).
 pub fn cost_map(
     settings: &CostMapSettings,
     input: &CostMapInput<'_>,
 ) -> Result<CostMapOutput, CostMapError> {
+    if settings.uses_filter(input.model.n_states()) {
+        return super::filter::cost_map(settings, input);
+    }
     let measure = settings.measure;
     let plan = Plan::new(settings, input)?;
     let (n, p) = (plan.n, plan.n_theta);
@@ -235,20 +276,7 @@ pub fn cost_map(
                     spectra: Vec::new(),
                 };
                 if measure == Measure::Sensitivity {
-                    for psi in &psi_future {
-                        let e: f64 = plan.areas[a]
-                            .iter()
-                            .map(|row| {
-                                (0..p)
-                                    .map(|c| {
-                                        let v: f64 = row.iter().map(|(j, w)| w * psi[(j, c)]).sum();
-                                        v * v
-                                    })
-                                    .sum::<f64>()
-                            })
-                            .sum();
-                        res.values.push(-e);
-                    }
+                    res.values = sensitivity_values(&plan.areas[a], &psi_future, p);
                 }
                 if !want_gramian {
                     return Ok(res);
@@ -305,26 +333,42 @@ pub fn cost_map(
     if measure == Measure::ThetaTraceLogDet {
         map = map.blend(&second, settings.blend_weight);
     }
-    let non_finite = map.values().iter().filter(|v| !v.is_finite()).count();
-    let range =
-        map.values().iter().copied().filter(|v| v.is_finite()).fold(
+    Ok(CostMapOutput::of(
+        map,
+        plan.t0,
+        plan.past_samples,
+        SpectrumRange::of(dim, spectra.into_iter()),
+    ))
+}
+
+impl CostMapOutput {
+    /// The output of a finished map: its status and range, with the call's diagnostics.
+    pub(crate) fn of(
+        map: CostMap,
+        t0: f64,
+        past_samples: usize,
+        spectrum: Option<SpectrumRange>,
+    ) -> Self {
+        let non_finite = map.values().iter().filter(|v| !v.is_finite()).count();
+        let range = map.values().iter().copied().filter(|v| v.is_finite()).fold(
             None,
             |acc: Option<(f64, f64)>, v| {
                 Some(acc.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
             },
         );
-    Ok(CostMapOutput {
-        map,
-        status: if non_finite == 0 {
-            CostMapStatus::Finite
-        } else {
-            CostMapStatus::NonFinite { count: non_finite }
-        },
-        diagnostics: CostMapDiagnostics {
-            t0: plan.t0,
-            past_samples: plan.past_samples,
-            range,
-            spectrum: SpectrumRange::of(dim, spectra.into_iter()),
-        },
-    })
+        CostMapOutput {
+            map,
+            status: if non_finite == 0 {
+                CostMapStatus::Finite
+            } else {
+                CostMapStatus::NonFinite { count: non_finite }
+            },
+            diagnostics: CostMapDiagnostics {
+                t0,
+                past_samples,
+                range,
+                spectrum,
+            },
+        }
+    }
 }

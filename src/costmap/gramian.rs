@@ -81,6 +81,35 @@ fn sensor_row_times(row: &SensorRow, x: MatRef<'_, f64>, scale: f64, mut out: Ma
     }
 }
 
+/// Quadrature intervals per planner step `s = ⌈D_t / quadrature_dt⌉` and their length
+/// `h_q = D_t / s` (s).
+pub(crate) fn quadrature(settings: &CostMapSettings) -> (usize, f64) {
+    let sub = ((settings.dt_plan / settings.quadrature_dt) * (1.0 - 1e-9)).ceil() as usize;
+    let sub = sub.max(1);
+    (sub, settings.dt_plan / sub as f64)
+}
+
+/// Areas per side and the non-empty sensor rows of a static sensor at each area
+/// centre `Q_mn = (D_xy m, D_xy n)`, area index `(n − 1) N_areas,x + (m − 1)`.
+pub(crate) fn area_rows(
+    settings: &CostMapSettings,
+    grid: &crate::grid::Grid,
+    sensor: crate::sensing::SensorModel,
+) -> ((usize, usize), Vec<Vec<SensorRow>>) {
+    let na = settings.areas(grid);
+    let d_xy = settings.gamma_xy as f64 * grid.h;
+    let mut areas = Vec::with_capacity(na.0 * na.1);
+    for an in 1..=na.1 {
+        for am in 1..=na.0 {
+            let q = [d_xy * am as f64, d_xy * an as f64];
+            let mut r = sensor_rows(grid, sensor, Some(q));
+            r.retain(|r| r.len > 0);
+            areas.push(r);
+        }
+    }
+    (na, areas)
+}
+
 impl Plan {
     pub fn new(settings: &CostMapSettings, input: &CostMapInput<'_>) -> Result<Plan, CostMapError> {
         let model = input.model;
@@ -117,9 +146,7 @@ impl Plan {
             );
         }
 
-        let sub = ((settings.dt_plan / settings.quadrature_dt) * (1.0 - 1e-9)).ceil() as usize;
-        let sub = sub.max(1);
-        let h_q = settings.dt_plan / sub as f64;
+        let (sub, h_q) = quadrature(settings);
         let steps = settings.steps;
         let fut_times: Vec<f64> = (0..=steps * sub).map(|j| t + j as f64 * h_q).collect();
 
@@ -192,17 +219,7 @@ impl Plan {
             Par::Seq,
         );
 
-        let na = settings.areas(&grid);
-        let d_xy = settings.gamma_xy as f64 * grid.h;
-        let mut areas = Vec::with_capacity(na.0 * na.1);
-        for an in 1..=na.1 {
-            for am in 1..=na.0 {
-                let q = [d_xy * am as f64, d_xy * an as f64];
-                let mut r = sensor_rows(&grid, input.sensor, Some(q));
-                r.retain(|r| r.len > 0);
-                areas.push(r);
-            }
-        }
+        let (na, areas) = area_rows(settings, &grid, input.sensor);
         Ok(Plan {
             t0,
             n,

@@ -5,10 +5,13 @@
 //! - [`extended_gramians`]: `W̃ᵏ_mn`, past measurements plus a static sensor at the
 //!   area centre `Q_mn` (39), (41);
 //! - [`Measure`]: `W̃ ↦ U_kmn`, (40) and well-posed alternatives;
+//! - [`filter`](CostEngine::Filter): the same measures without an `(n + N_θ)²` matrix, a
+//!   predictive filter per area on the observer's `P₃` and `Ψ`, for real-size grids;
 //! - [`cost_map`]: the entry point the simulator calls;
 //! - [`write_cost_map_pngs`]: one heat map per future step.
 mod approximator;
 mod extended;
+mod filter;
 mod gramian;
 mod map;
 mod measure;
@@ -23,4 +26,6 @@ pub use gramian::{extended_gramians, Gramians};
 pub use map::{Area, CostMap, CostMapError};
 pub use measure::Spectrum;
 pub use plot::write_cost_map_pngs;
-pub use settings::{CostMapSettings, GramianReference, Measure};
+pub use settings::{
+    CostEngine, CostMapSettings, GramianReference, Measure, AUTO_GRAMIAN_MAX_STATES,
+};

@@ -40,10 +40,32 @@ pub enum GramianReference {
     Now,
 }
 
+/// How the map is computed (`costmap.engine`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CostEngine {
+    /// Gramians up to [`AUTO_GRAMIAN_MAX_STATES`] states, the filter above.
+    #[default]
+    Auto,
+    /// One `(n + N_θ)²` extended Gramian and factorisation per area and step,
+    /// (39)–(41) (`costmap::gramian`): the reference.
+    Gramian,
+    /// A predictive filter per area on the observer's `P₃` and `Ψ`
+    /// (`costmap::filter`): no `n²` object, for real-size grids.
+    Filter,
+}
+
+/// Largest `n` for which [`CostEngine::Auto`] takes the Gramians: the paper grid (81)
+/// and the 19 × 19 variant (361) keep the reference; the Gramian map costs about 13
+/// minutes at `n = 1521` (`BENCHMARKS.md`).
+pub const AUTO_GRAMIAN_MAX_STATES: usize = 400;
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostMapSettings {
     pub measure: Measure,
+    /// `auto`, `gramian` or `filter`: see [`CostEngine`].
+    pub engine: CostEngine,
     /// Areas of side `D_xy = γ_xy d_xy` (Table II: γ_xy = 1).
     pub gamma_xy: usize,
     /// Planner step `D_t` in s (§8 default 5).
@@ -67,6 +89,7 @@ impl Default for CostMapSettings {
     fn default() -> Self {
         Self {
             measure: Measure::ThetaTraceLogDet,
+            engine: CostEngine::Auto,
             gamma_xy: 1,
             dt_plan: 5.0,
             steps: 8,
@@ -80,6 +103,15 @@ impl Default for CostMapSettings {
 }
 
 impl CostMapSettings {
+    /// Whether a model with `n` states is mapped by the filter engine.
+    pub fn uses_filter(&self, n: usize) -> bool {
+        match self.engine {
+            CostEngine::Gramian => false,
+            CostEngine::Filter => true,
+            CostEngine::Auto => n > AUTO_GRAMIAN_MAX_STATES,
+        }
+    }
+
     /// `Err((key, reason))` for the first bad field.
     pub fn validate(&self, grid: &Grid) -> Result<(), (String, String)> {
         if self.gamma_xy == 0 || grid.nx % self.gamma_xy != 0 || grid.ny % self.gamma_xy != 0 {

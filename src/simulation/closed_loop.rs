@@ -162,6 +162,8 @@ pub fn run(
     let mut chat = vec![0.0; n];
     let (mut m0, mut y0) = measure(&q, &c, &mut rng);
     let mut past: VecDeque<(f64, MeasurementMatrix)> = VecDeque::new();
+    // (CΨ)ᵀ(CΨ) at the same times, for the leak rates' past information G_past.
+    let mut psi_gram: VecDeque<(f64, Mat<f64>)> = VecDeque::new();
     // P₃ history for the Gramian cost map's prior: the dense P₃, or a localized one
     // expanded up to DENSE_PRIOR_MAX_STATES states (above that the map uses P₃(0)).
     let mut p3_hist: VecDeque<(f64, Option<Mat<f64>>)> = VecDeque::new();
@@ -261,20 +263,26 @@ pub fn run(
         let t = k as f64 * dt;
         // Measurements for the cost map's past horizon.
         if k % quad_every == 0 {
-            past.push_back((t, MeasurementMatrix::new(&grid, s.sensing.model, &q, None)));
+            let cm = MeasurementMatrix::new(&grid, s.sensing.model, &q, None);
+            psi_gram.push_back((t, cpsi_gram(&cm, &obs.psi)));
+            past.push_back((t, cm));
             while past
                 .front()
                 .is_some_and(|(tp, _)| *tp < t - cm_set.t_past - 1e-9)
             {
                 past.pop_front();
+                psi_gram.pop_front();
             }
         }
         if k % tick_every == 0 {
-            let dense = obs
-                .p3
-                .dense()
-                .cloned()
-                .or_else(|| (n <= DENSE_PRIOR_MAX_STATES).then(|| obs.p3.to_dense()));
+            let dense = if cm_set.uses_filter(n) {
+                None // the filter engine reads P₃(t) itself
+            } else {
+                obs.p3
+                    .dense()
+                    .cloned()
+                    .or_else(|| (n <= DENSE_PRIOR_MAX_STATES).then(|| obs.p3.to_dense()))
+            };
             p3_hist.push_back((t, dense));
             let t0 = (t - cm_set.t_past).max(0.0);
             while p3_hist.len() > 1 && p3_hist[1].0 <= t0 + 1e-9 {
@@ -287,6 +295,7 @@ pub fn run(
                     .cloned()
                     .collect();
                 let refs_now = refs.clone();
+                let g_past = trapezoid(&psi_gram, t0, p);
                 let ctx = PlanContext {
                     t,
                     model: &model,
@@ -296,6 +305,7 @@ pub fn run(
                     prior_p3: p3_hist.front().and_then(|(_, m)| m.as_ref()),
                     p3: &*obs.p3,
                     psi: &obs.psi,
+                    theta_information: &g_past,
                 };
                 if let Some(ev) = strategy.replan(&ctx, &mut refs) {
                     plan_seconds = ev.cost_seconds + ev.plan_seconds;
@@ -397,6 +407,41 @@ pub fn run(
         o.observe_final(&summary);
     }
     Ok(summary)
+}
+
+/// `(CΨ)ᵀ(CΨ)` (`N_θ × N_θ`) over the non-empty rows of `cm`.
+fn cpsi_gram(cm: &MeasurementMatrix, psi: &Mat<f64>) -> Mat<f64> {
+    let p = psi.ncols();
+    let mut g = Mat::zeros(p, p);
+    for r in cm.rows.iter().filter(|r| r.len > 0) {
+        let v: Vec<f64> = (0..p)
+            .map(|c| r.iter().map(|(j, w)| w * psi[(j, c)]).sum())
+            .collect();
+        for a in 0..p {
+            for b in 0..p {
+                g[(a, b)] += v[a] * v[b];
+            }
+        }
+    }
+    g
+}
+
+/// `G_past = ∫_{t₀}^{t} (CΨ)ᵀ(CΨ) dτ` by the trapezoid rule on the samples at or after
+/// `t₀` (the weights of the Gramian's past part, `costmap::gramian`).
+fn trapezoid(hist: &VecDeque<(f64, Mat<f64>)>, t0: f64, p: usize) -> Mat<f64> {
+    let used: Vec<&(f64, Mat<f64>)> = hist.iter().filter(|(tp, _)| *tp >= t0 - 1e-9).collect();
+    let mut g = Mat::zeros(p, p);
+    for (i, (_, m)) in used.iter().enumerate() {
+        let lo = used[i.saturating_sub(1)].0;
+        let hi = used[(i + 1).min(used.len() - 1)].0;
+        let w = 0.5 * (hi - lo);
+        for a in 0..p {
+            for b in 0..p {
+                g[(a, b)] += w * m[(a, b)];
+            }
+        }
+    }
+    g
 }
 
 /// `χ₃` at state `i` (27): `z_i − ẑ_i` with `z = c − Ψ θ` for the true `θ`.

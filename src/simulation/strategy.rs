@@ -35,6 +35,9 @@ pub struct PlanContext<'a> {
     /// The observer's `P₃(t)` and `Ψ(t)` now.
     pub p3: &'a dyn Covariance,
     pub psi: &'a Mat<f64>,
+    /// `G_past = ∫ (CΨ)ᵀ(CΨ) dτ` over `[max(0, t − T_H), t]` (`N_θ × N_θ`), what the
+    /// samples taught about the leak rates (the filter cost engine's `Σ_θ`).
+    pub theta_information: &'a Mat<f64>,
 }
 
 /// What a replan did, for the record.

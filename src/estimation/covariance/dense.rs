@@ -93,6 +93,10 @@ impl Covariance for DenseCovariance {
         symmetrize(&mut self.p);
     }
 
+    fn entry(&self, i: usize, j: usize) -> f64 {
+        self.p[(i, j)]
+    }
+
     fn diagonal(&self, out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.p[(i, i)];

@@ -104,7 +104,7 @@ impl LocalizedCovariance {
     }
 
     /// The stored `P[i, j]`, zero outside the box.
-    pub fn entry(&self, i: usize, j: usize) -> f64 {
+    fn stored(&self, i: usize, j: usize) -> f64 {
         match self.offset(i, j) {
             Some(o) => self.data[i * self.per_row() + o],
             None => 0.0,
@@ -314,6 +314,10 @@ impl Covariance for LocalizedCovariance {
         }
     }
 
+    fn entry(&self, i: usize, j: usize) -> f64 {
+        self.stored(i, j)
+    }
+
     fn diagonal(&self, out: &mut [f64]) {
         let r = self.per_row();
         for (i, o) in out.iter_mut().enumerate() {
@@ -340,7 +344,7 @@ impl Covariance for LocalizedCovariance {
 
     fn to_dense(&self) -> Mat<f64> {
         let n = self.n();
-        Mat::from_fn(n, n, |i, j| self.entry(i, j))
+        Mat::from_fn(n, n, |i, j| self.stored(i, j))
     }
 
     fn label(&self) -> String {

@@ -69,6 +69,9 @@ pub trait Covariance: Send + Sync {
     /// re-symmetrised. `rows` are the rows that gave `pct`.
     fn downdate(&mut self, k: MatRef<'_, f64>, pct: MatRef<'_, f64>, rows: &[SensorRow]);
 
+    /// The stored `P₃[i, j]` (zero where a localized `P₃` drops it).
+    fn entry(&self, i: usize, j: usize) -> f64;
+
     /// `diag P₃` into `out` (`n`).
     fn diagonal(&self, out: &mut [f64]);
 
