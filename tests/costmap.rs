@@ -38,6 +38,7 @@ fn small_model(
             .collect(),
         boundary: Boundary::default(),
         scaling: SourceScaling::Literal,
+        advection: Default::default(),
     }
 }
 

@@ -20,6 +20,7 @@ fn model(grid: Grid, d: f64, flow: Arc<dyn FlowField>, boundary: Boundary) -> Pr
         ],
         boundary,
         scaling: SourceScaling::Literal,
+        advection: Default::default(),
     }
 }
 

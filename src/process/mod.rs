@@ -1,11 +1,16 @@
 //! The true process of the paper's Section II-A/C: current fields, moving sources and
-//! the discretised advection–diffusion model (5).
+//! the discretised advection–diffusion model (5) with a choice of advection scheme
+//! (`advection.rs`: central, upwind, TVD) and its time stepping (`stepper.rs`).
+mod advection;
 mod flow;
 mod model;
 mod source;
+mod stepper;
 
+pub use advection::{cfl_dt_max, cfl_dt_max_over, Advection, FaceVelocities};
 pub use flow::{Axis, FlowField, GriddedFlow, PaperFlow, UniformFlow};
 pub use model::{
     integrate, Boundary, BoundaryCondition, Operators, ProcessModel, Rk4Workspace, SourceScaling,
 };
 pub use source::{FixedSource, PaperTrack, SourceTrack, WaypointTrack};
+pub use stepper::{ProcessStepper, SspRk3Workspace};

@@ -1,6 +1,7 @@
 //! The discretised process (5): `ċ = A(t) c + g(t) + B(t) θ`.
 //!
-//! `A(t)` is the conservative second-order central scheme of `PAPER-SCENARIO.md` §2 for
+//! With `process.advection = "central"` (the default), `A(t)` is the conservative
+//! second-order central scheme of `PAPER-SCENARIO.md` §2 for
 //! `∂c/∂t + ∇·(a c) = ∇·(d ∇c) + f` (1):
 //!
 //! ```text
@@ -16,6 +17,9 @@
 //! adds `coef` to the diagonal and `coef · h κ` to `g`. The paper's scenario is all
 //! Dirichlet with `ρ = 0`, so `g = 0` there.
 //!
+//! The flux-form `upwind` and `tvd` schemes are assembled in `advection.rs` on the same
+//! pattern and with the same boundary elimination.
+//!
 //! `B(t)` is (10): column `i` holds the bilinear weights (43) of the four nodes around
 //! `ξ_i(t)`; weight on a boundary node is dropped. With `SourceScaling::Literal` the
 //! entries are the weights themselves (`θ` in g s⁻¹ enters each node's value directly);
@@ -24,8 +28,10 @@ use std::sync::Arc;
 
 use faer::Mat;
 
+use super::advection::{Advection, FaceVelocities, FluxForm};
 use super::flow::FlowField;
 use super::source::SourceTrack;
+use super::stepper::ProcessStepper;
 use crate::grid::Grid;
 use crate::sparse::Csr;
 
@@ -87,6 +93,9 @@ pub struct Operators {
     pub g: Vec<f64>,
     /// `B(t)`, `N_x N_y × N_θ`.
     pub b: Mat<f64>,
+    /// Normal velocities at the faces at `t` (flux-form schemes only; empty for
+    /// `central`).
+    pub faces: FaceVelocities,
 }
 
 /// The true process: grid, diffusion, current, sources and boundary.
@@ -99,6 +108,8 @@ pub struct ProcessModel {
     pub sources: Vec<Arc<dyn SourceTrack>>,
     pub boundary: Boundary,
     pub scaling: SourceScaling,
+    /// The spatial scheme of the advective term (`advection.rs`).
+    pub advection: Advection,
 }
 
 /// Which neighbour of a node an entry belongs to.
@@ -138,16 +149,55 @@ impl ProcessModel {
             a: Csr::from_rows(g.n_states(), &rows),
             g: vec![0.0; g.n_states()],
             b: Mat::zeros(g.n_states(), self.n_theta()),
+            faces: FaceVelocities::default(),
         };
         self.update(t, &mut ops);
         ops
     }
 
-    /// Re-evaluate `A(t)`, `g(t)`, `B(t)` in place (no allocation).
+    /// Re-evaluate `A(t)`, `g(t)`, `B(t)` in place (no allocation after the first
+    /// call). For `tvd` this `A` is the upwind part `A_up(t)` (`ψ = 0`) until
+    /// [`Self::freeze_limiter`] sets the limiter from a state.
     pub fn update(&self, t: f64, ops: &mut Operators) {
         ops.t = t;
-        self.assemble_a(t, &mut ops.a, &mut ops.g);
+        match self.advection {
+            Advection::Central => self.assemble_a(t, &mut ops.a, &mut ops.g),
+            Advection::Upwind | Advection::Tvd => {
+                ops.faces.evaluate(&self.grid, &*self.flow, t);
+                self.flux_form(&ops.faces, None)
+                    .assemble(&mut ops.a, &mut ops.g);
+            }
+        }
         self.assemble_b(t, &mut ops.b);
+    }
+
+    /// For `tvd`: set `A` to the state-dependent coefficient matrix `A_tvd(t; c)` of
+    /// `advection.rs`, so that `A c + g` is the limited scheme's operator at `c`. A
+    /// no-op for the linear schemes.
+    pub fn freeze_limiter(&self, ops: &mut Operators, c: &[f64]) {
+        if self.advection == Advection::Tvd {
+            self.flux_form(&ops.faces, Some(c))
+                .assemble(&mut ops.a, &mut ops.g);
+        }
+    }
+
+    /// The largest step (s) that keeps the scheme positive at the operators' time
+    /// (`advection.rs`); ∞ for `central`.
+    pub fn cfl_dt_max(&self, ops: &Operators) -> f64 {
+        if self.advection.is_central() {
+            return f64::INFINITY;
+        }
+        super::advection::cfl_dt_max(self.advection, &self.grid, &ops.faces, self.diffusion)
+    }
+
+    fn flux_form<'a>(&'a self, faces: &'a FaceVelocities, c: Option<&'a [f64]>) -> FluxForm<'a> {
+        FluxForm {
+            grid: &self.grid,
+            diffusion: self.diffusion,
+            boundary: &self.boundary,
+            faces,
+            limiter_state: c,
+        }
     }
 
     fn assemble_a(&self, t: f64, a: &mut Csr, gvec: &mut [f64]) {
@@ -273,8 +323,9 @@ impl Rk4Workspace {
     }
 }
 
-/// Integrate the true process from `t0` to `t1` with step `dt`, calling `each(t, c)`
-/// after every step (and once at `t0`).
+/// Integrate the true process from `t0` to `t1` with step `dt` (RK4 for `central`,
+/// SSP-RK3 for `upwind` and `tvd`, `stepper.rs`), calling `each(t, c)` after every step
+/// (and once at `t0`).
 pub fn integrate(
     model: &ProcessModel,
     c: &mut [f64],
@@ -288,13 +339,13 @@ pub fn integrate(
     let mut o0 = model.operators(t0);
     let mut om = o0.clone();
     let mut o1 = o0.clone();
-    let mut ws = Rk4Workspace::new(c.len());
+    let mut ws = ProcessStepper::new(model);
     each(t0, c);
     for s in 0..steps {
         let t = t0 + s as f64 * dt;
         model.update(t + 0.5 * dt, &mut om);
         model.update(t + dt, &mut o1);
-        ws.step([&o0, &om, &o1], c, theta, dt);
+        ws.step(model, [&mut o0, &mut om, &mut o1], c, theta, dt);
         std::mem::swap(&mut o0, &mut o1);
         each(t + dt, c);
     }

@@ -9,7 +9,7 @@ use crate::estimation::ObserverSettings;
 use crate::geo::GeoSpec;
 use crate::io::mission::MissionSettings;
 use crate::planning::PlannerSettings;
-use crate::process::{Boundary, SourceScaling};
+use crate::process::{Advection, Boundary, SourceScaling};
 use crate::sensing::SensorModel;
 use crate::vehicle::UavParams;
 
@@ -125,6 +125,12 @@ pub struct ProcessSpec {
     /// Times (s) at which `simulate` writes concentration snapshots.
     #[serde(default)]
     pub snapshot_times: Vec<f64>,
+    /// Spatial scheme of the advective term: `"central"` (default, the paper's, RK4),
+    /// `"upwind"` or `"tvd"` (flux form, SSP-RK3, positive under the CFL bound of
+    /// `process::advection` that validation checks for `dt` and `observer.dt`). Left
+    /// out of the written TOML when central, so the paper's outputs are unchanged.
+    #[serde(default, skip_serializing_if = "Advection::is_central")]
+    pub advection: Advection,
 }
 
 fn default_dt() -> f64 {

@@ -12,8 +12,8 @@ use super::{CurrentSpec, Scenario, ScenarioError, TrackSpec};
 use crate::geo::{Epoch, GeoSpec, LocalFrame};
 use crate::grid::Grid;
 use crate::process::{
-    BoundaryCondition, FixedSource, FlowField, GriddedFlow, PaperFlow, PaperTrack, ProcessModel,
-    SourceTrack, UniformFlow, WaypointTrack,
+    cfl_dt_max_over, BoundaryCondition, FixedSource, FlowField, GriddedFlow, PaperFlow, PaperTrack,
+    ProcessModel, SourceTrack, UniformFlow, WaypointTrack,
 };
 
 /// What a file input was read for: its spec, the folder it was resolved against, the
@@ -387,6 +387,51 @@ impl Scenario {
         self.costmap
             .validate(&grid)
             .map_err(|(k, r)| c.fail(format!("costmap.{k}"), r))?;
+        self.check_cfl(&c, fresh)
+    }
+
+    /// `process.dt` and `observer.dt` against the positivity (CFL) bound of the
+    /// `upwind`/`tvd` scheme (`process::advection`), `dt_max = 1 / max_i(k Σ_f (a_f·ν_f)⁺/h
+    /// + 4d/h²)`, minimised over the run at about one sample per second (at most 2000).
+    fn check_cfl(&self, c: &Check<'_>, fresh: &LoadedInputs) -> Result<(), ScenarioError> {
+        let p = &self.process;
+        let Some(k) = p.advection.cfl_factor() else {
+            return Ok(());
+        };
+        let flow: Arc<dyn FlowField> = match &p.current {
+            CurrentSpec::Paper => Arc::new(PaperFlow),
+            CurrentSpec::Uniform { u, v } => Arc::new(UniformFlow { u: *u, v: *v }),
+            _ => match fresh.flow.as_ref() {
+                Some((_, f)) => f.clone() as Arc<dyn FlowField>,
+                None => match self.cached_flow() {
+                    Some(f) => f,
+                    None => return Ok(()),
+                },
+            },
+        };
+        let samples = ((p.t_end - p.t_start).ceil() as usize).clamp(1, 2000);
+        let (dt_max, at) = cfl_dt_max_over(
+            p.advection,
+            &self.grid(),
+            &*flow,
+            p.diffusion,
+            (p.t_start, p.t_end),
+            samples,
+        );
+        for (key, dt) in [("process.dt", p.dt), ("observer.dt", self.observer.dt)] {
+            if dt > dt_max {
+                return Err(c.fail(
+                    key,
+                    format!(
+                        "{dt} s is above the CFL bound of process.advection = \"{}\": \
+                         dt ≤ 1/max_i({k}·Σ_faces (a·ν)⁺/h + 4d/h²) = {dt_max:.4} s \
+                         (smallest at t = {at:.1} s); above it the scheme is not \
+                         positivity preserving",
+                        p.advection.name()
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -430,6 +475,7 @@ impl Scenario {
             sources,
             boundary: self.process.boundary,
             scaling: self.process.source_scaling,
+            advection: self.process.advection,
         })
     }
 

@@ -3,7 +3,10 @@
 //! tracking controller, the measurements, the observer, and every `D_t` the strategy's
 //! replan. The process and the observer share one step `observer.dt` (and the same
 //! operators `A`, `B`, `g` at `t`, `t + dt/2`, `t + dt`); the UAVs are integrated with
-//! RK4 at the same step; the planner runs on its own period `D_t`.
+//! RK4 at the same step; the planner runs on its own period `D_t`. With
+//! `process.advection = "tvd"` the truth applies the limited operator at its own stage
+//! states and the observer gets `A_tvd(t; ĉ)`, frozen at its estimate `ĉ(t)`
+//! (`process::advection`); for `central` and `upwind` both share one linear `A(t)`.
 use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::Instant;
@@ -18,7 +21,7 @@ use super::record::{RunInfo, RunSummary, Snapshot, StepRecord};
 use super::strategy::{Motion, PlanContext, Strategy, StrategyError};
 use crate::estimation::{AdaptiveObserver, ObserverError};
 use crate::planning::PlanStatus;
-use crate::process::{integrate, Rk4Workspace};
+use crate::process::{integrate, ProcessStepper};
 use crate::scenario::Scenario;
 use crate::sensing::MeasurementMatrix;
 use crate::vehicle::{step_rk4, Reference, UavState};
@@ -153,7 +156,7 @@ pub fn run(
     let mut o0 = model.operators(0.0);
     let mut om = o0.clone();
     let mut o1 = o0.clone();
-    let mut rk = Rk4Workspace::new(n);
+    let mut rk = ProcessStepper::new(&model);
     let mut chat = vec![0.0; n];
     let (mut m0, mut y0) = measure(&q, &c, &mut rng);
     let mut past: VecDeque<(f64, MeasurementMatrix)> = VecDeque::new();
@@ -306,7 +309,7 @@ pub fn run(
         // Advance the truth, the UAVs and the observer over [t, t + dt].
         model.update(t + 0.5 * dt, &mut om);
         model.update(t + dt, &mut o1);
-        rk.step([&o0, &om, &o1], &mut c, &theta, dt);
+        rk.step(&model, [&mut o0, &mut om, &mut o1], &mut c, &theta, dt);
         if !c.iter().all(|v| v.is_finite()) {
             return Err(SimulationError::Process {
                 strategy: name,
@@ -327,6 +330,14 @@ pub fn run(
             q = positions_of(&uavs);
         }
         let (m1, y1) = measure(&q, &c, &mut rng);
+        if !model.advection.is_linear() {
+            // The observer's operator is A_tvd(·; ĉ(t)), frozen at its own estimate at
+            // the start of the step (`process::advection`), not at the truth's stages.
+            obs.c_hat(&mut chat);
+            for o in [&mut o0, &mut om, &mut o1] {
+                model.freeze_limiter(o, &chat);
+            }
+        }
         obs.step([&o0, &om, &o1], dt, (&m0, &y0), (&m1, &y1))
             .map_err(|source| SimulationError::Observer {
                 strategy: name.clone(),
