@@ -110,6 +110,9 @@ enum Command {
     },
     /// Generate the georeferenced example (current and wind NetCDF, AIS CSV, scenario).
     MakeGeoExample { dir: PathBuf },
+    /// Generate the large-area scenario (DIR/large_area.toml, its eddy-and-tide NetCDF
+    /// current and AIS tracks under DIR/large_area/).
+    MakeLargeArea { dir: PathBuf },
     /// Batch runs: every strategy (or measure variant) over N seeds, in parallel, with
     /// runs.csv, summary.csv/json (mean, sd, 95 % interval) and box plots.
     Sweep {
@@ -282,6 +285,11 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
         }
         Command::MakeGeoExample { dir } => {
             for f in app::generate_geo_example(&dir)? {
+                println!("wrote {}", f.display());
+            }
+        }
+        Command::MakeLargeArea { dir } => {
+            for f in app::generate_large_area(&dir)? {
                 println!("wrote {}", f.display());
             }
         }

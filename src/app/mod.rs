@@ -7,6 +7,7 @@ mod error;
 mod estimates;
 mod export;
 mod geo_example;
+mod large_area;
 mod simulate;
 mod sweep;
 mod sweep_csv;
@@ -29,6 +30,10 @@ pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunReco
 pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
     GEO_EXAMPLE_TOML,
+};
+pub use large_area::{
+    generate_large_area, large_area_ais, EddyTideFlow, LARGE_AREA_MMSI, LARGE_AREA_ORIGIN,
+    LARGE_AREA_SHIPS, LARGE_AREA_START, LARGE_AREA_TOML,
 };
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
