@@ -19,7 +19,11 @@
 //! `ℳ_θ(h/2) ℳ_z(h/2) 𝒜(h) ℳ_z(h/2) ℳ_θ(h/2)`, second-order accurate.
 //!
 //! - `𝒜(h)` is classical RK4 with `A`, `B`, `g` at `t`, `t + h/2`, `t + h` — the same
-//!   operators as the true process.
+//!   operators as the true process. With `process.advection = "tvd"` the limited scheme
+//!   is nonlinear; the closed loop then passes `A = A_tvd(t; ĉ(t))`, its
+//!   state-dependent coefficient matrix frozen at this observer's `ĉ` (`A ĉ + g` is the
+//!   TVD operator at `ĉ`), and (33)–(34) run on that linear time-varying `A`
+//!   (`process::advection` gives the reasons).
 //! - `ℳ_z(τ)` is solved *exactly* for `C`, `y` frozen: in information form
 //!   `d(P⁻¹)/dt = CᵀR⁻¹C` and `d(P⁻¹ z)/dt = CᵀR⁻¹ y`, which is a Kalman update with
 //!   noise covariance `R/τ`: `S = C P Cᵀ + R/τ`, `K = P Cᵀ S⁻¹`, `ẑ ← ẑ + K (y − C ẑ)`,
