@@ -482,3 +482,51 @@ fn observer_runs_in_closed_loop_with_upwind_and_tvd() {
         out.push(sm.concentration_error_integral);
     }
 }
+
+#[test]
+fn ssp_rk3_is_third_order_in_time() {
+    // A Gaussian puff (σ = 40 m) in the paper's current (44), upwind on a 39×39 grid,
+    // 0 → 120 s, at dt = 2, 1, 0.5 s against dt = 0.0625 s. Upwind is linear and the
+    // current smooth in t, so the error of SSP-RK3 is C dt³: each halving should divide it
+    // by 8 (observed order in [2.7, 3.3]; the reference's own error is 8⁻³ of the finest
+    // step's). For tvd, ψ(c) is Lipschitz but not C¹ (it switches at r = 0), which can
+    // cost order where it switches within a step; on this smooth puff it rarely does
+    // (measured 3.0), so tvd gets the wider band [2.5, 3.5].
+    let grid = Grid::new(39, 39, 12.5);
+    let pos = node_positions(&grid);
+    let c0: Vec<f64> = pos
+        .iter()
+        .map(|p| (-((p[0] - 250.0).powi(2) + (p[1] - 250.0).powi(2)) / (2.0 * 1600.0)).exp())
+        .collect();
+    for (scheme, lo, hi) in [(Advection::Upwind, 2.7, 3.3), (Advection::Tvd, 2.5, 3.5)] {
+        let m = model(grid, 1.0, Arc::new(PaperFlow), Boundary::default(), scheme);
+        let run = |dt: f64| {
+            let mut c = c0.clone();
+            integrate(&m, &mut c, &[], 0.0, 120.0, dt, |_, _| {});
+            c
+        };
+        let reference = run(0.0625);
+        let errs: Vec<f64> = [2.0, 1.0, 0.5]
+            .iter()
+            .map(|&dt| {
+                run(dt)
+                    .iter()
+                    .zip(&reference)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let p = orders(&errs);
+        println!(
+            "{}: max errors {errs:?} at dt = 2, 1, 0.5 s; orders {p:.3?}",
+            scheme.name()
+        );
+        for q in &p {
+            assert!(
+                (lo..=hi).contains(q),
+                "{}: order {q} ({p:?})",
+                scheme.name()
+            );
+        }
+    }
+}

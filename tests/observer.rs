@@ -21,6 +21,7 @@ fn small_ops() -> Operators {
         a,
         g: vec![0.0; 2],
         b,
+        faces: Default::default(),
     }
 }
 const THETA: f64 = 0.7;
