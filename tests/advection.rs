@@ -404,3 +404,41 @@ fn ssp_rk3_is_third_order_in_time() {
         }
     }
 }
+
+#[test]
+fn the_upwind_cfl_bound_is_sharp() {
+    // A unit spike in a uniform current u = 1 m/s along x, d = 0, h = 10 m: upwind's
+    // bound is dt_max = h/u = 10 s. One SSP-RK3 step is its stability polynomial
+    // 1 + z + z²/2 + z³/6 of z = ν(S − I) (S the shift by one node downstream,
+    // ν = u dt/h), so the node two downstream gets ν²/2 − ν³/2 (from z²/2 and z³/6):
+    // 0 at ν = 1 and −0.144 at ν = 1.2. The scheme must reproduce that to round-off.
+    let grid = Grid::new(21, 5, 10.0);
+    let m = model(
+        grid,
+        0.0,
+        Arc::new(UniformFlow { u: 1.0, v: 0.0 }),
+        Boundary::default(),
+        Advection::Upwind,
+    );
+    let (dt_max, _) = cfl_dt_max_over(Advection::Upwind, &grid, &*m.flow, 0.0, (0.0, 1.0), 1);
+    assert!((dt_max - 10.0).abs() < 1e-12, "dt_max {dt_max}");
+    for nu in [1.0, 1.2] {
+        let mut c = vec![0.0; grid.n_states()];
+        c[grid.index(5, 3)] = 1.0;
+        let dt = nu * dt_max;
+        integrate(&m, &mut c, &[], 0.0, dt, dt, |_, _| {});
+        let two_down = c[grid.index(7, 3)];
+        let expected = nu * nu / 2.0 - nu * nu * nu / 2.0;
+        println!("ν = {nu}: two nodes downstream {two_down:.6} (polynomial {expected:.6})");
+        assert!(
+            (two_down - expected).abs() < 1e-12,
+            "{two_down} vs {expected}"
+        );
+        let lo = c.iter().cloned().fold(f64::INFINITY, f64::min);
+        if nu <= 1.0 {
+            assert!(lo >= -1e-15, "negative {lo} inside the bound");
+        } else {
+            assert!(lo < -0.1, "no undershoot {lo} above the bound");
+        }
+    }
+}
