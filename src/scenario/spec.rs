@@ -112,8 +112,8 @@ pub struct ProcessSpec {
     pub t_start: f64,
     /// End of the run in s (§7: 300).
     pub t_end: f64,
-    /// RK4 step of the true process in s (default 0.1; see `tests/process.rs` for the
-    /// step-halving check). Used by `simulate` and, in closed-loop runs, from `t_start`
+    /// Step of the true process in s (RK4 for `central`, SSP-RK3 for `upwind`/`tvd`;
+    /// default 0.1; see `tests/process.rs` for the step-halving check). Used by `simulate` and, in closed-loop runs, from `t_start`
     /// to 0; from `t = 0` the truth and the observer step together with `observer.dt`.
     #[serde(default = "default_dt")]
     pub dt: f64,
