@@ -9,7 +9,7 @@ use crate::estimation::ObserverSettings;
 use crate::geo::GeoSpec;
 use crate::io::mission::MissionSettings;
 use crate::planning::PlannerSettings;
-use crate::process::{Boundary, SourceScaling};
+use crate::process::{Advection, Boundary, SourceScaling};
 use crate::sensing::SensorModel;
 use crate::vehicle::UavParams;
 
@@ -112,8 +112,8 @@ pub struct ProcessSpec {
     pub t_start: f64,
     /// End of the run in s (§7: 300).
     pub t_end: f64,
-    /// RK4 step of the true process in s (default 0.1; see `tests/process.rs` for the
-    /// step-halving check). Used by `simulate` and, in closed-loop runs, from `t_start`
+    /// Step of the true process in s (RK4 for `central`, SSP-RK3 for `upwind`/`tvd`;
+    /// default 0.1; see `tests/process.rs` for the step-halving check). Used by `simulate` and, in closed-loop runs, from `t_start`
     /// to 0; from `t = 0` the truth and the observer step together with `observer.dt`.
     #[serde(default = "default_dt")]
     pub dt: f64,
@@ -125,6 +125,12 @@ pub struct ProcessSpec {
     /// Times (s) at which `simulate` writes concentration snapshots.
     #[serde(default)]
     pub snapshot_times: Vec<f64>,
+    /// Spatial scheme of the advective term: `"central"` (default, the paper's, RK4),
+    /// `"upwind"` or `"tvd"` (flux form, SSP-RK3, positive under the CFL bound of
+    /// `process::advection` that validation checks for `dt` and `observer.dt`). Left
+    /// out of the written TOML when central, so the paper's outputs are unchanged.
+    #[serde(default, skip_serializing_if = "Advection::is_central")]
+    pub advection: Advection,
 }
 
 fn default_dt() -> f64 {
