@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use spillsense::app::{generate_large_area, EddyTideFlow, LARGE_AREA_SHIPS};
-use spillsense::process::{cfl_dt_max_over, integrate, Advection, FlowField, SourceTrack};
+use spillsense::process::{cfl_dt_max_over, integrate, Advection, FlowField};
 use spillsense::scenario::Scenario;
 
 fn shipped() -> PathBuf {
