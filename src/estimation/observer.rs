@@ -181,10 +181,24 @@ impl AdaptiveObserver {
         meas0: (&MeasurementMatrix, &[f64]),
         meas1: (&MeasurementMatrix, &[f64]),
     ) -> Result<(), ObserverError> {
+        self.step_split(ops, ops, h, meas0, meas1)
+    }
+
+    /// [`Self::step`] with `ẑ`, `Ψ` advanced by `ops` and `P₃`'s time flow by
+    /// `cov_ops` (for `tvd`, the closed loop passes the limited scheme frozen at `ĉ` as
+    /// `ops` and its upwind part as `cov_ops`: `process::advection`, `simulation`).
+    pub fn step_split(
+        &mut self,
+        ops: [&Operators; 3],
+        cov_ops: [&Operators; 3],
+        h: f64,
+        meas0: (&MeasurementMatrix, &[f64]),
+        meas1: (&MeasurementMatrix, &[f64]),
+    ) -> Result<(), ObserverError> {
         // ℳ_θ(h/2) ℳ_z(h/2) 𝒜(h) ℳ_z(h/2) ℳ_θ(h/2), applied right to left in time.
         self.update_theta(meas0.0, meas0.1, 0.5 * h)?;
         self.update_z(meas0.0, meas0.1, 0.5 * h)?;
-        self.predict(ops, h);
+        self.predict(ops, cov_ops, h);
         self.t += h;
         self.update_z(meas1.0, meas1.1, 0.5 * h)?;
         self.update_theta(meas1.0, meas1.1, 0.5 * h)?;
@@ -225,7 +239,7 @@ impl AdaptiveObserver {
 
     /// The time flow `𝒜(h)` by RK4 (`P₃`'s own flow in [`Covariance::predict`]; it
     /// does not depend on `ẑ` or `Ψ`).
-    fn predict(&mut self, ops: [&Operators; 3], h: f64) {
+    fn predict(&mut self, ops: [&Operators; 3], cov_ops: [&Operators; 3], h: f64) {
         let n = self.n();
         let p = self.theta_hat.len();
         let ws = &mut self.ws;
@@ -269,7 +283,7 @@ impl AdaptiveObserver {
             }
         }
         // k_P = A P + (A P)ᵀ + Q
-        self.p3.predict(ops, self.settings.q, h);
+        self.p3.predict(cov_ops, self.settings.q, h);
     }
 
     /// `ℳ_z(τ)`: the exact measurement flow of `ẑ`, `Ψ`, `P₃` (a Kalman update with

@@ -162,6 +162,8 @@ pub fn run(
     let mut om = o0.clone();
     let mut o1 = o0.clone();
     let mut rk = ProcessStepper::new(&model);
+    // For the non-linear `tvd`: the upwind operators of P₃'s time flow.
+    let mut cov_ops = (!model.advection.is_linear()).then(|| [o0.clone(), om.clone(), o1.clone()]);
     let mut chat = vec![0.0; n];
     let (mut m0, mut y0) = measure(&q, &c, &mut rng);
     let mut past: VecDeque<(f64, MeasurementMatrix)> = VecDeque::new();
@@ -353,15 +355,25 @@ pub fn run(
             q = positions_of(&uavs);
         }
         let (m1, y1) = measure(&q, &c, &mut rng);
-        if !model.advection.is_linear() {
+        if let Some(u) = cov_ops.as_mut() {
             // The observer's operator is A_tvd(·; ĉ(t)), frozen at its own estimate at
             // the start of the step (`process::advection`), not at the truth's stages.
+            // P₃'s flow takes the scheme's upwind part: the frozen limiter jumps with
+            // the round-off of a flat ĉ, and the localized P₃ loses definiteness on
+            // such an operator (large_area, L = 4, t = 320 s).
             obs.c_hat(&mut chat);
             for o in [&mut o0, &mut om, &mut o1] {
                 model.freeze_limiter(o, &chat);
             }
+            model.update(t, &mut u[0]);
+            model.update(t + 0.5 * dt, &mut u[1]);
+            model.update(t + dt, &mut u[2]);
         }
-        obs.step([&o0, &om, &o1], dt, (&m0, &y0), (&m1, &y1))
+        let cov = match cov_ops.as_ref() {
+            Some(u) => [&u[0], &u[1], &u[2]],
+            None => [&o0, &om, &o1],
+        };
+        obs.step_split([&o0, &om, &o1], cov, dt, (&m0, &y0), (&m1, &y1))
             .map_err(|source| SimulationError::Observer {
                 strategy: name.clone(),
                 source,
