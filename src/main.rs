@@ -254,13 +254,22 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 app::AppError::Invalid(format!("--measure `{measure}` is not a cost measure"))
             })?;
             println!(
-                "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10}",
-                "grid", "UAVs", "observer step", "cost map", "plan", "backend", "real-time×"
+                "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10} {:>16} {:>8} {:>9}",
+                "grid",
+                "UAVs",
+                "observer step",
+                "cost map",
+                "plan",
+                "backend",
+                "real-time×",
+                "P₃",
+                "engine",
+                "peak MiB"
             );
             app::bench_sweep(&grids, &uavs, m, repeats, closed_loop_seconds, |r| {
                 let f = |x: &Option<app::Spread>| x.map_or("-".to_string(), |s| s.to_string());
                 println!(
-                    "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10} {}",
+                    "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10} {:>16} {:>8} {:>9} {}",
                     format!("{}²", r.nx),
                     r.uavs,
                     r.observer_step.to_string(),
@@ -269,6 +278,9 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                     format!("{:?}", r.plan_backend),
                     r.real_time_factor
                         .map_or("-".to_string(), |v| format!("{v:.1}")),
+                    r.covariance,
+                    r.engine,
+                    r.peak_mib.map_or("-".to_string(), |v| format!("{v:.0}")),
                     r.note
                 );
             })?;

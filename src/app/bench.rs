@@ -74,7 +74,20 @@ pub struct BenchRow {
     pub plan_backend: Backend,
     /// Simulated seconds per wall second of the closed loop (adaptive strategy).
     pub real_time_factor: Option<f64>,
+    /// `P₃`'s representation (`dense`, `localized(L=4)`) and the cost-map engine.
+    pub covariance: String,
+    pub engine: &'static str,
+    /// Peak resident memory of this process so far (MiB; `VmHWM`, Linux only).
+    pub peak_mib: Option<f64>,
     pub note: String,
+}
+
+/// Peak resident set size of this process so far, MiB (`VmHWM` of `/proc/self/status`).
+pub fn peak_rss_mib() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }
 
 /// The paper scenario on an `nx × nx` grid of the same domain with `uavs` UAVs.
@@ -130,7 +143,10 @@ pub fn bench_sweep(
             let q: Vec<[f64; 2]> = s.uavs.iter().map(|u| u.q0).collect();
             let cm = MeasurementMatrix::new(&model.grid, s.sensing.model, &q, None);
             let y = vec![0.01; cm.nrows()];
-            let mut obs = AdaptiveObserver::new(&s.observer, n, theta.len(), cm.nrows(), 0.0);
+            let mut obs =
+                AdaptiveObserver::on_grid(&s.observer, &model.grid, theta.len(), cm.nrows(), 0.0);
+            let covariance = obs.p3.label();
+            let filter = s.costmap.uses_filter(n);
             let observer_step = time(repeats.max(5), || {
                 let _ = obs.step([&o0, &om, &o1], dt, (&cm, &y), (&cm, &y));
             });
@@ -146,13 +162,14 @@ pub fn bench_sweep(
             let predicted = areas as f64 * s.costmap.steps as f64 * (n as f64).powi(3) / 3.0 / 2e9;
             let gramian_measure = !matches!(measure, Measure::Sensitivity);
             let mut map = None;
-            let cost = if gramian_measure && predicted > 60.0 {
+            let cost = if gramian_measure && !filter && predicted > 60.0 {
                 note.push_str(&format!("cost map skipped (≈{predicted:.0} s predicted: {areas} areas × 8 steps of an {}-dim factorisation); ", n + 2));
                 None
             } else {
                 let mut input = CostMapInput::new(&model, 100.0);
                 input.samples = &past;
                 input.psi = Some(psi.as_ref());
+                input.covariance = Some(&*obs.p3);
                 Some(time(repeats, || {
                     map = cost_map(&s.costmap, &input).ok().map(|o| o.map);
                 }))
@@ -198,6 +215,9 @@ pub fn bench_sweep(
                 plan,
                 plan_backend: backend,
                 real_time_factor: rtf,
+                covariance,
+                engine: if filter { "filter" } else { "gramian" },
+                peak_mib: peak_rss_mib(),
                 note,
             };
             each(&row);
