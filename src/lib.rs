@@ -12,7 +12,8 @@
 //!
 //! Around it: [`scenario`] (TOML files, validated), [`report`] (atomic files, figures),
 //! [`geo`] and [`io`] (geodesic frame, CF-NetCDF, AIS, missions) and [`app`] (the
-//! commands of the `spillsense` binary as library functions).
+//! commands of the `spillsense` binary as library functions), and `serve` (feature
+//! `serve`: a run directory on a map in the browser).
 //!
 //! ```
 //! use spillsense::app::run_one;
@@ -36,6 +37,8 @@ pub mod process;
 pub mod report;
 pub mod scenario;
 pub mod sensing;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod simulation;
 pub mod sparse;
 pub mod vehicle;

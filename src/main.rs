@@ -139,6 +139,19 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Show a run directory (`run`, `compare` or `live` output) on a map in the
+    /// browser: http://ADDR/ (and a JSON API under /api/).
+    #[cfg(feature = "serve")]
+    Serve {
+        /// The output folder of `run`, `compare` or `live`.
+        dir: PathBuf,
+        /// Address to listen on (127.0.0.1 unless told otherwise).
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        addr: std::net::SocketAddr,
+        /// A GeoJSON coastline (lon/lat, WGS84) to draw over a georeferenced run.
+        #[arg(long)]
+        coastline: Option<PathBuf>,
+    },
     /// Run one strategy, same output layout as `compare`.
     Run {
         scenario: PathBuf,
@@ -326,6 +339,18 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             let r = app::merge_shards(&dirs, &out)?;
             print!("{}", app::markdown_table(&r.stats));
             println!("{} runs merged into {}", r.rows.len(), out.display());
+        }
+        #[cfg(feature = "serve")]
+        Command::Serve {
+            dir,
+            addr,
+            coastline,
+        } => {
+            let settings = spillsense::serve::ServeSettings { addr, coastline };
+            spillsense::serve::serve_blocking(dir.clone(), settings, |h| {
+                println!("serving {} on {}", dir.display(), h.url());
+            })
+            .map_err(|e| app::AppError::Invalid(e.to_string()))?;
         }
         Command::Run {
             scenario,

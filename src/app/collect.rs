@@ -28,6 +28,8 @@ pub struct Collector {
     pub cost_maps: Vec<(f64, crate::costmap::CostMap)>,
     /// With a geographic frame the time series also carries `lat_i, lon_i` per UAV.
     pub frame: Option<crate::geo::LocalFrame>,
+    /// What `fields.json` holds (field snapshots every `D_t`, θ̂'s σ, source positions).
+    pub fields: super::fields::FieldLog,
 }
 
 impl Collector {
@@ -35,6 +37,7 @@ impl Collector {
     pub fn for_scenario(s: &crate::scenario::Scenario) -> Self {
         Self {
             frame: s.geo.as_ref().map(|g| g.frame()),
+            fields: super::fields::FieldLog::for_scenario(s),
             ..Self::default()
         }
     }
@@ -73,6 +76,7 @@ impl Observe for Collector {
         self.csv = record_line(&h);
         self.theta_err = vec![Vec::new(); info.n_theta];
         self.plan_log = record_line(PLANS_HEADER);
+        self.fields.init(info);
     }
 
     fn observe_step(&mut self, r: &StepRecord<'_>) {
@@ -98,6 +102,7 @@ impl Observe for Collector {
         self.csv.push_str(&record_line(&f));
         self.chi3.push((r.t, r.chi3_error));
         self.c_err.push((r.t, r.concentration_error));
+        self.fields.step(r);
     }
 
     fn observe_plan(&mut self, t: f64, ev: &crate::simulation::PlanEvent) {

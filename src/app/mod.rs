@@ -6,6 +6,7 @@ mod compare;
 mod error;
 mod estimates;
 mod export;
+mod fields;
 mod geo_example;
 mod simulate;
 mod sweep;
@@ -26,6 +27,9 @@ pub use compare::{
 pub use error::AppError;
 pub use estimates::{run_geo, run_geo_report, write_estimates, EstimateRecorder};
 pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
+pub use fields::{
+    AreasDoc, FieldFrame, FieldLog, FieldsDoc, GeoDoc, GridDoc, StepSeries, Units, FIELDS_FORMAT,
+};
 pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
     GEO_EXAMPLE_TOML,

@@ -164,6 +164,13 @@ pub fn run(
     let mut plan_seconds = 0.0;
     let mut plan_total = 0.0;
     let mut limit_hit = false;
+    // Information about θ through Ψ (for θ̂'s standard deviation in the records):
+    // I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ, and a buffer for one row of CΨ.
+    let mut theta_info = Mat::<f64>::zeros(p, p);
+    for i in 0..p {
+        theta_info[(i, i)] = 1.0 / cm_set.prior_theta_variance;
+    }
+    let mut cpsi_row = vec![0.0; p];
 
     let errors = |obs: &AdaptiveObserver, c: &[f64], chat: &mut [f64]| -> (f64, f64, f64) {
         obs.c_hat(chat);
@@ -197,6 +204,7 @@ pub fn run(
                 t: f64,
                 err: (f64, f64, f64),
                 obs: &AdaptiveObserver,
+                theta_info: &Mat<f64>,
                 q: &[[f64; 2]],
                 refs: &[Arc<dyn Reference>],
                 c: &[f64],
@@ -209,6 +217,9 @@ pub fn run(
         if k % record_every == 0 || k == steps {
             let rp = refs_at(refs, t, q);
             let var: Vec<f64> = (0..obs.n()).map(|i| obs.p3[(i, i)]).collect();
+            let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, &theta, i)).collect();
+            let theta_std = theta_std_of(theta_info);
+            let sources: Vec<[f64; 2]> = model.sources.iter().map(|s| s.position(t)).collect();
             let rec = StepRecord {
                 t,
                 theta: &theta,
@@ -223,6 +234,10 @@ pub fn run(
                 limit_hit: limit,
                 estimate: chat,
                 variance: &var,
+                concentration: c,
+                chi3: &chi,
+                theta_std: &theta_std,
+                sources: &sources,
             };
             for o in observers.iter_mut() {
                 o.observe_step(&rec);
@@ -245,7 +260,20 @@ pub fn run(
         }
     };
     emit(
-        0, 0.0, prev_err, &obs, &q, &refs, &c, &chat, &paths, None, 0.0, false, observers,
+        0,
+        0.0,
+        prev_err,
+        &obs,
+        &theta_info,
+        &q,
+        &refs,
+        &c,
+        &chat,
+        &paths,
+        None,
+        0.0,
+        false,
+        observers,
     );
     let mark = |t: f64, target: f64| (t - target).abs() < 0.5 * dt;
 
@@ -332,6 +360,13 @@ pub fn run(
                 strategy: name.clone(),
                 source,
             })?;
+        add_theta_information(
+            &mut theta_info,
+            &m1,
+            &obs.psi,
+            dt / s.observer.r,
+            &mut cpsi_row,
+        );
         std::mem::swap(&mut o0, &mut o1);
         m0 = m1;
         y0 = y1;
@@ -359,6 +394,7 @@ pub fn run(
             tn,
             err,
             &obs,
+            &theta_info,
             &q,
             &refs,
             &c,
@@ -394,4 +430,36 @@ fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
         .map(|(j, th)| obs.psi[(i, j)] * th)
         .sum();
     c[i] - psi_theta - obs.z_hat[i]
+}
+
+/// `info += w (CΨ)ᵀ(CΨ)`, one row of `CΨ` at a time (zero rows skipped).
+fn add_theta_information(
+    info: &mut Mat<f64>,
+    cm: &MeasurementMatrix,
+    psi: &Mat<f64>,
+    w: f64,
+    row: &mut [f64],
+) {
+    for r in cm.rows.iter().filter(|r| r.len > 0) {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = r.iter().map(|(i, wi)| wi * psi[(i, j)]).sum();
+        }
+        for a in 0..row.len() {
+            for b in 0..row.len() {
+                info[(a, b)] += w * row[a] * row[b];
+            }
+        }
+    }
+}
+
+/// `sqrt(diag info⁻¹)`; NaN where the information is not positive definite.
+fn theta_std_of(info: &Mat<f64>) -> Vec<f64> {
+    match info.llt(faer::Side::Lower) {
+        Ok(llt) => {
+            use faer::linalg::solvers::DenseSolveCore;
+            let inv = llt.inverse();
+            (0..info.nrows()).map(|i| inv[(i, i)].sqrt()).collect()
+        }
+        Err(_) => vec![f64::NAN; info.nrows()],
+    }
 }

@@ -38,6 +38,17 @@ pub struct StepRecord<'a> {
     pub estimate: &'a [f64],
     /// The diagonal of `P₃`: the observer's variance of each node's state.
     pub variance: &'a [f64],
+    /// The true concentration `c` on the grid (natural ordering).
+    pub concentration: &'a [f64],
+    /// `χ₃ = z − ẑ` (27) per node, signed.
+    pub chi3: &'a [f64],
+    /// Standard deviation of each `θ̂_i`, g s⁻¹: the square root of the diagonal of
+    /// `P_θ = (I/σ_θ² + ∫₀ᵗ Ψᵀ Cᵀ R₃⁻¹ C Ψ dτ)⁻¹`, the information about `θ` the
+    /// measurements carried through the observer's sensitivities `Ψ` (20), with the
+    /// cost map's prior variance `σ_θ²` (`costmap.prior_theta_variance`).
+    pub theta_std: &'a [f64],
+    /// Position `ξ_i(t)` of each source, m.
+    pub sources: &'a [[f64; 2]],
 }
 
 /// `|χ₃|` over the grid at one time, with the sensor paths so far (Figs 4–6).
