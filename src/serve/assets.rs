@@ -5,6 +5,7 @@ use axum::response::IntoResponse;
 
 pub const INDEX_HTML: &str = include_str!("assets/index.html");
 pub const APP_JS: &str = include_str!("assets/app.js");
+pub const CHARTS_JS: &str = include_str!("assets/charts.js");
 pub const STYLE_CSS: &str = include_str!("assets/style.css");
 
 fn asset(mime: &'static str, body: &'static str) -> impl IntoResponse {
@@ -23,6 +24,10 @@ pub async fn index() -> impl IntoResponse {
 
 pub async fn app_js() -> impl IntoResponse {
     asset("text/javascript; charset=utf-8", APP_JS)
+}
+
+pub async fn charts_js() -> impl IntoResponse {
+    asset("text/javascript; charset=utf-8", CHARTS_JS)
 }
 
 pub async fn style_css() -> impl IntoResponse {

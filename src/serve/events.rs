@@ -1,6 +1,7 @@
 //! Live updates: every [`POLL`] the run directory's files are stat'ed (modification
 //! time and length, [`super::run_dir::fingerprint`]); when any changed, the run is
-//! read again and `/api/events` (Server-Sent Events) sends `event: update` with
+//! read again (or, if that fails, the last good state is kept and `reload_error` in
+//! `/api/meta` says why) and `/api/events` (Server-Sent Events) sends `event: update` with
 //! `{"version": n}`. Any process that writes the run directory atomically (rename
 //! into place, as every writer of this crate does) drives the page this way.
 use std::convert::Infallible;
@@ -44,8 +45,8 @@ pub async fn watch_run_dir(sh: Arc<Shared>) {
         match tokio::task::spawn_blocking(move || load(&d)).await {
             Ok(Ok(data)) => sh.replace(data),
             // A writer between two files, or a broken file: keep what we had, say why.
-            Ok(Err(e)) => sh.set_reload_error(Some(e)),
-            Err(e) => sh.set_reload_error(Some(e.to_string())),
+            Ok(Err(e)) => sh.reload_failed(e),
+            Err(e) => sh.reload_failed(e.to_string()),
         }
     }
 }

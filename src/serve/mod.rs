@@ -110,6 +110,12 @@ impl Shared {
             *r = e;
         }
     }
+
+    /// A reload failed: keep the data, tell the pages (they show the error).
+    pub(crate) fn reload_failed(&self, e: String) {
+        self.set_reload_error(Some(e));
+        self.version.send_modify(|v| *v += 1);
+    }
 }
 
 /// A running server; dropping it shuts the server down and joins its thread.
@@ -155,6 +161,7 @@ fn router(sh: Arc<Shared>) -> Router {
         .route("/", get(assets::index))
         .route("/index.html", get(assets::index))
         .route("/app.js", get(assets::app_js))
+        .route("/charts.js", get(assets::charts_js))
         .route("/style.css", get(assets::style_css))
         .route("/api/meta", get(api::meta))
         .route("/api/state", get(api::state))
