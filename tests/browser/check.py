@@ -23,7 +23,7 @@ from selenium.webdriver.chrome.service import Service
 
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--window-size=1480,1000", "--hide-scrollbars"]
+         "--window-size=1480,1130", "--hide-scrollbars"]
 
 
 def fail(msg):
@@ -113,7 +113,9 @@ def main():
         if not counts or any(c != rows for c in counts):
             fail(f"the θ̂ chart has {counts} points per source, timeseries.csv {rows} rows")
         time.sleep(0.3)
-        driver.save_screenshot(shot)
+        pathlib.Path(shot).parent.mkdir(parents=True, exist_ok=True)
+        if not driver.save_screenshot(shot):
+            fail(f"could not write the screenshot {shot}")
         print(f"screenshot: {shot}")
     finally:
         driver.quit()

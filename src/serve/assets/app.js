@@ -119,13 +119,17 @@ function drawOverlay() {
   }
   if (st.plan) st.plan.centres.forEach((cs, i) => {
     const u = st.uavs[i]; if (!u) return;
-    const col = COLORS[i % COLORS.length], pg = el("g", { class: "plan", "data-uav": i + 1 }, clip);
-    poly([u.position].concat(cs), g, { stroke: col, "stroke-width": 2, "stroke-dasharray": "6 4", "stroke-opacity": 0.9 }, pg);
-    cs.forEach((c, k) => el("rect", { x: g.X(c[0]) - 5, y: g.Y(c[1]) - 5, width: 10, height: 10, fill: "none", stroke: col, "stroke-width": 2, opacity: 1 - 0.07 * k }, pg));
+    // UAVs may plan the same areas at different steps: offset each UAV's plan a little.
+    const col = COLORS[i % COLORS.length], off = 4 * (i - (st.uavs.length - 1) / 2), r = 6 + 3 * (i % 3);
+    const pg = el("g", { class: "plan", "data-uav": i + 1, transform: `translate(${off},${off})` }, clip);
+    poly([u.position].concat(cs), g, { stroke: col, "stroke-width": 2.5, "stroke-dasharray": "6 4", "stroke-opacity": 0.95 }, pg);
+    cs.forEach((c, k) => el("rect", { x: g.X(c[0]) - r, y: g.Y(c[1]) - r, width: 2 * r, height: 2 * r, fill: "none", stroke: col, "stroke-width": 2.5, opacity: 1 - 0.07 * k }, pg));
   });
   st.uavs.forEach((u, i) => {
     const col = COLORS[i % COLORS.length];
-    poly(u.trail, g, { stroke: col, "stroke-width": 2.5, class: "trail", "stroke-linejoin": "round" }, clip);
+    const keep = $("trail").value, ts = times();
+    const trail = keep === "all" ? u.trail : u.trail.filter((_, j) => ts[j] >= st.t - +keep - 1e-9);
+    poly(trail, g, { stroke: col, "stroke-width": 2.5, class: "trail", "stroke-linejoin": "round" }, clip);
     const m = el("g", { class: "uav-marker", "data-uav": u.id }, svg);
     el("circle", { cx: g.X(u.position[0]), cy: g.Y(u.position[1]), r: 9, fill: col, stroke: "#fff", "stroke-width": 2 }, m);
     el("text", { x: g.X(u.position[0]), y: g.Y(u.position[1]) + 4, "text-anchor": "middle", fill: "#fff", "font-weight": 700, style: "fill:#fff" }, m).textContent = u.id;
@@ -214,11 +218,15 @@ function drawCharts() {
     vals.push(...y);
     if (theta[i] !== undefined) { series.push({ y: t.map(() => theta[i]), color: col, dash: "5 4", width: 1.5, cls: "theta-true" }); vals.push(theta[i]); }
   });
+  // The range holds θ̂, θ and the ±2σ bands of the last fifth of the run (the early
+  // bands, σ near the prior σ_θ, are clipped: they would flatten every line).
   const lo = Math.min(0, ...vals), hi = Math.max(...vals);
-  const span = (hi - lo) || 1;
+  let blo = lo, bhi = hi;
+  const late = Math.floor(0.8 * t.length);
+  for (const sr of series) if (sr.band) for (const b of sr.band) b.slice(late).forEach(v => { if (v !== null && isFinite(v)) { blo = Math.min(blo, v); bhi = Math.max(bhi, v); } });
   const legendHtml = l => l.map(x => `<b style="color:${x.color}">— ${x.label}</b>`).join(" ");
   $("legend-theta").innerHTML = legendHtml(legend);
-  ui.charts = [drawChart($("chart-theta"), Object.assign({ t, series, ylo: lo - 0.25 * span, yhi: hi + 0.25 * span }, x))];
+  ui.charts = [drawChart($("chart-theta"), Object.assign({ t, series, ylo: blo, yhi: bhi }, x))];
   const err = [];
   if (s.theta_error_norm.some(v => v !== null)) err.push({ y: s.theta_error_norm, color: "#d62728", label: "‖θ − θ̂‖ (g/s)" });
   if (s.c_error_norm.some(v => v !== null)) err.push({ y: s.c_error_norm, color: "#1f77b4", label: `‖c − ĉ‖ (${ui.meta.units.concentration})` });
@@ -248,7 +256,7 @@ async function loadStrategy(follow) {
   $("note").textContent = (ui.meta.reload_error ? `reload error (showing the previous state): ${ui.meta.reload_error}. ` : "")
     + `Fields every D_t = ${ui.meta.plan_period_s} s, bilinear between nodes; ±2σ from the information about θ through Ψ (prior σ_θ from the cost map). `
     + (ui.meta.geo ? "Dashed lines: latitude/longitude. " : "Local metres (no georeference). ") + `Run directory: ${ui.meta.dir}`;
-  $("legend").innerHTML = `<span><i style="background:#333"></i>UAV trail</span><span><i style="border-top:2px dashed #333;height:0"></i>plan: next ${ui.meta.horizon_steps} areas</span><span>◆ source (dotted: track)</span><span>white grid: planner areas (D_xy = ${ui.meta.areas.d_xy} m)</span>`;
+  $("legend").innerHTML = `<span><i style="background:#333"></i>UAV trail (length: the menu by the clock)</span><span><i style="border-top:2px dashed #333;height:0"></i>plan: next ${ui.meta.horizon_steps} areas</span><span>◆ source (dotted: track)</span><span>white grid: planner areas (D_xy = ${ui.meta.areas.d_xy} m)</span>`;
   drawCharts();
   await showTime(ts.length ? ts[+slider.value] : null);
   document.body.dataset.ready = "1";
@@ -264,6 +272,7 @@ async function start() {
   if (meta.coastline) ui.coast = (await getJSON("/api/coastline")).lines;
   sel.addEventListener("change", () => { ui.strategy = sel.value; loadStrategy(false); });
   document.querySelectorAll("input[name=field]").forEach(r => r.addEventListener("change", () => { ui.field = r.value; if (ui.state) drawState(); }));
+  $("trail").addEventListener("change", () => { if (ui.state) drawOverlay(); });
   $("time").addEventListener("input", () => showTime(times()[+$("time").value]));
   $("play").addEventListener("click", () => {
     if (ui.playing) { clearInterval(ui.playing); ui.playing = null; $("play").textContent = "▶"; return; }

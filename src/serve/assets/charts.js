@@ -72,7 +72,10 @@ function drawChart(svg, spec) {
         const a = s.band[0][i], b = s.band[1][i];
         if (ok(a) && ok(b)) { up.push(`${X(t)},${Y(b)}`); dn.push(`${X(t)},${Y(a)}`); }
       });
-      if (up.length) el("polygon", { points: up.concat(dn.reverse()).join(" "), fill: s.color, "fill-opacity": 0.12, stroke: "none", class: "band" }, g);
+      if (up.length) {
+        el("polygon", { points: up.concat(dn.slice().reverse()).join(" "), fill: s.color, "fill-opacity": 0.1, stroke: "none", class: "band" }, g);
+        for (const edge of [up, dn]) el("polyline", { points: edge.join(" "), fill: "none", stroke: s.color, "stroke-width": 0.8, "stroke-opacity": 0.6, class: "band-edge" }, g);
+      }
     }
   }
   for (const s of spec.series) {
