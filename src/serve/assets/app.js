@@ -162,8 +162,8 @@ function drawAxes(svg, g) {
     el("line", { x1: cx, y1: cy, x2: cx + 18 * nx, y2: cy - 18 * ny, stroke: "#000", "stroke-width": 2 }, a);
     el("text", { x: cx + 26 * nx, y: cy - 26 * ny + 4, "text-anchor": "middle", class: "label" }, a).textContent = "N";
     const lab = (v, ns) => `${Math.abs(v).toFixed(Math.max(0, -Math.floor(Math.log10(gr.step_deg))))}°${v >= 0 ? ns[0] : ns[1]}`;
-    for (const l of gr.lat) { const p0 = l.points.find(p => p[0] >= 0 && p[1] >= 0 && p[1] <= g.ly); if (p0) el("text", { x: g.X(g.lx) + 4, y: g.Y(p0[1]) + 4, class: "gratlabel" }, svg).textContent = lab(l.value, "NS"); }
-    for (const l of gr.lon) { const p0 = l.points.find(p => p[1] >= g.ly * 0.98 && p[0] >= 0 && p[0] <= g.lx); if (p0) el("text", { x: g.X(p0[0]), y: g.Y(g.ly) - 4, "text-anchor": "middle", class: "gratlabel" }, svg).textContent = lab(l.value, "EW"); }
+    for (const l of gr.lat) { const p0 = l.points.find(p => p[0] >= 0 && p[1] >= 0 && p[1] <= g.ly); if (p0 && g.Y(p0[1]) > g.Y(g.ly) + 40 && g.Y(p0[1]) < g.Y(0) - 36) el("text", { x: g.X(g.lx) - 4, y: g.Y(p0[1]) - 4, "text-anchor": "end", class: "gratlabel" }, svg).textContent = lab(l.value, "NS"); }
+    for (const l of gr.lon) { const p0 = l.points.find(p => p[1] >= g.ly * 0.98 && p[0] >= 0 && p[0] <= g.lx); if (p0 && g.X(p0[0]) > g.X(0) + 30 && g.X(p0[0]) < g.X(g.lx) - 50) el("text", { x: g.X(p0[0]) + 3, y: g.Y(g.ly) + 14, "text-anchor": "start", class: "gratlabel" }, svg).textContent = lab(l.value, "EW"); }
   }
 }
 
