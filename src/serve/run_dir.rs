@@ -175,6 +175,16 @@ fn load_strategy(root: &Path, name: String, dir: &Path) -> Result<StrategyData, 
             ));
         }
     }
+    let st = &fields.steps;
+    if st.theta_std.len() != st.t.len() || st.sources.len() != st.t.len() {
+        return Err(format!(
+            "{}: `steps` has {} times, {} theta_std and {} sources rows",
+            fp.display(),
+            st.t.len(),
+            st.theta_std.len(),
+            st.sources.len()
+        ));
+    }
     let series = read_series(&ts)?;
     let pp = dir.join(PLANS);
     let plans = if pp.exists() {

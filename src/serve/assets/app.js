@@ -295,4 +295,5 @@ async function start() {
   es.onerror = () => $("live").classList.remove("on");
 }
 
-start().catch(e => { $("note").textContent = `error: ${e.message}`; });
+// A run directory that has no strategy yet (a `live` run starting): try again.
+start().catch(e => { $("note").textContent = `error: ${e.message}; retrying`; setTimeout(() => location.reload(), 2000); });
