@@ -400,6 +400,12 @@ fn a_directory_that_is_not_a_run_is_refused_with_its_name() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no <strategy>/timeseries.csv"), "{e}");
+    // `spawn` (the door of `live`) takes an empty directory: 404 until a run appears.
+    let h = spawn(tmp.path().to_path_buf(), settings()).unwrap();
+    let (st, body) = get(&format!("{}api/meta", h.url()));
+    assert_eq!(st, 404, "{body}");
+    assert!(body["error"].as_str().unwrap().contains("no strategy yet"));
+    drop(h);
     let missing = tmp.path().join("missing");
     let e = spawn(missing, settings()).err().unwrap().to_string();
     assert!(e.contains("missing"), "{e}");

@@ -12,22 +12,18 @@ use axum::extract::State;
 use axum::response::sse::{Event, KeepAlive, Sse};
 use futures_util::stream::{self, Stream};
 
-use super::run_dir::{fingerprint, load};
+use super::run_dir::{fingerprint, load, Fingerprint};
 use super::Shared;
 
 /// The polling interval of the run directory.
 pub const POLL: Duration = Duration::from_millis(250);
 
-/// Poll the run directory until shutdown; reload on a change.
-pub async fn watch_run_dir(sh: Arc<Shared>) {
+/// Poll the run directory until shutdown; reload on a change. `last` is the
+/// fingerprint taken before the data the server holds was read, so a change between
+/// that read and this task's start is not missed.
+pub async fn watch_run_dir(sh: Arc<Shared>, mut last: Fingerprint) {
     let mut shutdown = sh.shutdown.clone();
     let dir = sh.data().dir.clone();
-    let mut last = {
-        let d = dir.clone();
-        tokio::task::spawn_blocking(move || fingerprint(&d))
-            .await
-            .unwrap_or_default()
-    };
     loop {
         tokio::select! {
             _ = tokio::time::sleep(POLL) => {}

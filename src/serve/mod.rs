@@ -193,6 +193,7 @@ fn read_coastline(path: &Path, data: &RunData) -> Result<Vec<Vec<[f64; 2]>>, Ser
 /// fills when the files appear.
 pub fn spawn(dir: PathBuf, settings: ServeSettings) -> Result<ServerHandle, ServeError> {
     let root = run_dir::canonical_dir(&dir).map_err(ServeError::RunDir)?;
+    let seen = run_dir::fingerprint(&root);
     let data = load(&root).map_err(ServeError::RunDir)?;
     let coastline = match &settings.coastline {
         Some(p) => Some(read_coastline(p, &data)?),
@@ -227,7 +228,7 @@ pub fn spawn(dir: PathBuf, settings: ServeSettings) -> Result<ServerHandle, Serv
                 let Ok(listener) = tokio::net::TcpListener::from_std(listener) else {
                     return;
                 };
-                tokio::spawn(events::watch_run_dir(sh.clone()));
+                tokio::spawn(events::watch_run_dir(sh.clone(), seen));
                 let mut stopped = shutdown.clone();
                 let server = axum::serve(listener, router(sh)).with_graceful_shutdown(async move {
                     let _ = stopped.wait_for(|s| *s).await;
