@@ -312,8 +312,27 @@ fn nothing_outside_the_run_directory_is_ever_served() {
         let run = tmp.path().join("run");
         std::fs::create_dir(&run).unwrap();
         std::os::unix::fs::symlink(&outside, run.join("evil")).unwrap();
-        let e = spawn(run, settings()).err().expect("a symlink out of DIR");
+        let e = spawn(run.clone(), settings())
+            .err()
+            .expect("a symlink out of DIR");
         assert!(e.to_string().contains("outside the run directory"), "{e}");
+        // So is one file of a strategy folder that links out.
+        std::fs::remove_file(run.join("evil")).unwrap();
+        std::fs::create_dir(run.join("static")).unwrap();
+        for f in ["timeseries.csv", "plans.csv"] {
+            std::fs::copy(dir.join("static").join(f), run.join("static").join(f)).unwrap();
+        }
+        std::fs::copy(dir.join("static/fields.json"), outside.join("fields.json")).unwrap();
+        std::os::unix::fs::symlink(outside.join("fields.json"), run.join("static/fields.json"))
+            .unwrap();
+        let e = spawn(run, settings())
+            .err()
+            .expect("a file symlink out of DIR");
+        assert!(
+            e.to_string()
+                .contains("fields.json leads outside the run directory"),
+            "{e}"
+        );
     }
 }
 
