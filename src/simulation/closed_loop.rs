@@ -178,6 +178,13 @@ pub fn run(
     let mut plan_seconds = 0.0;
     let mut plan_total = 0.0;
     let mut limit_hit = false;
+    // Information about θ through Ψ (for θ̂'s standard deviation in the records):
+    // I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ, and a buffer for one row of CΨ.
+    let mut theta_info = Mat::<f64>::zeros(p, p);
+    for i in 0..p {
+        theta_info[(i, i)] = 1.0 / cm_set.prior_theta_variance;
+    }
+    let mut cpsi_row = vec![0.0; p];
 
     let errors = |obs: &AdaptiveObserver, c: &[f64], chat: &mut [f64]| -> (f64, f64, f64) {
         obs.c_hat(chat);
@@ -211,6 +218,7 @@ pub fn run(
                 t: f64,
                 err: (f64, f64, f64),
                 obs: &AdaptiveObserver,
+                theta_info: &Mat<f64>,
                 q: &[[f64; 2]],
                 refs: &[Arc<dyn Reference>],
                 c: &[f64],
@@ -224,6 +232,9 @@ pub fn run(
             let rp = refs_at(refs, t, q);
             let mut var = vec![0.0; obs.n()];
             obs.variance(&mut var);
+            let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, &theta, i)).collect();
+            let theta_std = theta_std_of(theta_info);
+            let sources: Vec<[f64; 2]> = model.sources.iter().map(|s| s.position(t)).collect();
             let rec = StepRecord {
                 t,
                 theta: &theta,
@@ -238,6 +249,10 @@ pub fn run(
                 limit_hit: limit,
                 estimate: chat,
                 variance: &var,
+                concentration: c,
+                chi3: &chi,
+                theta_std: &theta_std,
+                sources: &sources,
             };
             for o in observers.iter_mut() {
                 o.observe_step(&rec);
@@ -260,7 +275,20 @@ pub fn run(
         }
     };
     emit(
-        0, 0.0, prev_err, &obs, &q, &refs, &c, &chat, &paths, None, 0.0, false, observers,
+        0,
+        0.0,
+        prev_err,
+        &obs,
+        &theta_info,
+        &q,
+        &refs,
+        &c,
+        &chat,
+        &paths,
+        None,
+        0.0,
+        false,
+        observers,
     );
     let mark = |t: f64, target: f64| (t - target).abs() < 0.5 * dt;
 
@@ -378,6 +406,13 @@ pub fn run(
                 strategy: name.clone(),
                 source,
             })?;
+        add_theta_information(
+            &mut theta_info,
+            &m1,
+            &obs.psi,
+            dt / s.observer.r,
+            &mut cpsi_row,
+        );
         std::mem::swap(&mut o0, &mut o1);
         m0 = m1;
         y0 = y1;
@@ -405,6 +440,7 @@ pub fn run(
             tn,
             err,
             &obs,
+            &theta_info,
             &q,
             &refs,
             &c,
@@ -475,4 +511,78 @@ fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
         .map(|(j, th)| obs.psi[(i, j)] * th)
         .sum();
     c[i] - psi_theta - obs.z_hat[i]
+}
+
+/// `info += w (CΨ)ᵀ(CΨ)`, one row of `CΨ` at a time (zero rows skipped).
+fn add_theta_information(
+    info: &mut Mat<f64>,
+    cm: &MeasurementMatrix,
+    psi: &Mat<f64>,
+    w: f64,
+    row: &mut [f64],
+) {
+    for r in cm.rows.iter().filter(|r| r.len > 0) {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = r.iter().map(|(i, wi)| wi * psi[(i, j)]).sum();
+        }
+        for a in 0..row.len() {
+            for b in 0..row.len() {
+                info[(a, b)] += w * row[a] * row[b];
+            }
+        }
+    }
+}
+
+/// `sqrt(diag info⁻¹)`; NaN where the information is not positive definite.
+fn theta_std_of(info: &Mat<f64>) -> Vec<f64> {
+    match info.llt(faer::Side::Lower) {
+        Ok(llt) => {
+            use faer::linalg::solvers::DenseSolveCore;
+            let inv = llt.inverse();
+            (0..info.nrows()).map(|i| inv[(i, i)].sqrt()).collect()
+        }
+        Err(_) => vec![f64::NAN; info.nrows()],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensing::SensorRow;
+
+    #[test]
+    fn theta_information_is_the_sum_of_row_outer_products() {
+        // One sensor row with weights ½, ½ on states 0 and 1; Ψ rows (1, 0) and (3, 4):
+        // (CΨ) = (2, 2), info = I/σ² + w (2, 2)ᵀ(2, 2).
+        let cm = MeasurementMatrix {
+            ncols: 2,
+            rows: vec![SensorRow {
+                len: 2,
+                entries: [(0, 0.5), (1, 0.5), (0, 0.0), (0, 0.0)],
+            }],
+        };
+        let mut psi = Mat::<f64>::zeros(2, 2);
+        psi[(0, 0)] = 1.0;
+        psi[(1, 0)] = 3.0;
+        psi[(1, 1)] = 4.0;
+        let (prior, w) = (4.0, 0.1);
+        let mut info = Mat::<f64>::zeros(2, 2);
+        info[(0, 0)] = 1.0 / prior;
+        info[(1, 1)] = 1.0 / prior;
+        add_theta_information(&mut info, &cm, &psi, w, &mut [0.0; 2]);
+        let (a, b) = (0.25 + 0.4, 0.4);
+        assert!((info[(0, 0)] - a).abs() < 1e-15 && (info[(0, 1)] - b).abs() < 1e-15);
+        // [[a, b], [b, a]]⁻¹ has diagonal a / (a² − b²).
+        let sd = theta_std_of(&info);
+        let want = (a / (a * a - b * b)).sqrt();
+        for s in sd {
+            assert!((s - want).abs() < 1e-12, "{s} vs {want}");
+        }
+        // Without the prior the information of one row is singular: σ undefined (NaN)
+        // or, if round-off leaves a tiny positive pivot, unbounded.
+        let mut bare = Mat::<f64>::zeros(2, 2);
+        add_theta_information(&mut bare, &cm, &psi, w, &mut [0.0; 2]);
+        let sd = theta_std_of(&bare);
+        assert!(sd.iter().all(|s| s.is_nan() || *s > 1e6), "{sd:?}");
+    }
 }
