@@ -31,6 +31,7 @@ pub mod estimation;
 pub mod geo;
 pub mod grid;
 pub mod io;
+pub mod live;
 pub mod planning;
 pub mod process;
 pub mod report;

@@ -1,0 +1,220 @@
+//! The scenario's `[live]` section: one entry per UAV with its MAVLink connection, and
+//! the session's clock, assimilation and mission-protocol settings.
+//!
+//! ```toml
+//! [live]
+//! gcs_system_id = 255        # our MAVLink system id
+//! assimilation_lag_s = 1.0   # s of vehicle time a reading may arrive late
+//! [[live.vehicles]]
+//! connection = "udpin:127.0.0.1:14551"   # or "udpout:HOST:PORT"
+//! system_id = 1
+//! sensor = "OIL"            # NAMED_VALUE_FLOAT name, ≤ 10 bytes
+//! command = "mission"       # or "guided"
+//! timeout_s = 3.0           # wall s of silence before the UAV counts as lost
+//! # signing_key_file = "key.hex"   # 32 bytes, raw or 64 hex digits
+//! ```
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// How plans reach a UAV.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CommandMode {
+    /// A mission upload (`MISSION_COUNT` … `MISSION_ACK`) of the whole plan.
+    #[default]
+    Mission,
+    /// The plan's next area as a guided target (`SET_POSITION_TARGET_GLOBAL_INT`).
+    Guided,
+}
+
+/// Which autopilot's mission conventions to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Autopilot {
+    /// From the vehicle's `HEARTBEAT.autopilot` (ArduPilot: home item at seq 0).
+    #[default]
+    Auto,
+    Ardupilot,
+    Px4,
+}
+
+/// One UAV of `[[live.vehicles]]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleLink {
+    /// `udpin:ADDR:PORT` (bind and answer whoever spoke last) or `udpout:ADDR:PORT`.
+    pub connection: String,
+    /// The vehicle's MAVLink system id (1–255).
+    pub system_id: u8,
+    /// Autopilot component id (1 = MAV_COMP_ID_AUTOPILOT1).
+    #[serde(default = "one")]
+    pub component_id: u8,
+    /// `NAMED_VALUE_FLOAT.name` of the oil sensor (≤ 10 bytes).
+    #[serde(default = "oil")]
+    pub sensor: String,
+    #[serde(default)]
+    pub command: CommandMode,
+    #[serde(default)]
+    pub autopilot: Autopilot,
+    /// Wall seconds without any message before the UAV is marked lost.
+    #[serde(default = "three")]
+    pub timeout_s: f64,
+    /// MAVLink 2 signing key (32 bytes raw, or 64 hex digits); relative to the scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signing_key_file: Option<PathBuf>,
+}
+
+fn one() -> u8 {
+    1
+}
+fn oil() -> String {
+    "OIL".into()
+}
+fn three() -> f64 {
+    3.0
+}
+
+/// The `[live]` section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiveSpec {
+    #[serde(default = "gcs")]
+    pub gcs_system_id: u8,
+    /// Vehicle seconds a reading may arrive after the session clock passed its time
+    /// and still be assimilated; later ones are counted as `late`.
+    #[serde(default = "lag")]
+    pub assimilation_lag_s: f64,
+    /// Mission upload: overall timeout (ms), per-item timeout (ms) and retries.
+    #[serde(default = "t1500")]
+    pub upload_timeout_ms: u64,
+    #[serde(default = "t250")]
+    pub item_timeout_ms: u64,
+    #[serde(default = "five")]
+    pub retries: u32,
+    pub vehicles: Vec<VehicleLink>,
+}
+
+fn gcs() -> u8 {
+    255
+}
+fn lag() -> f64 {
+    1.0
+}
+fn t1500() -> u64 {
+    1500
+}
+fn t250() -> u64 {
+    250
+}
+fn five() -> u32 {
+    5
+}
+
+/// A parsed connection string.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Endpoint {
+    /// Bind here; reply to the last sender.
+    In(SocketAddr),
+    /// Bind an ephemeral port on 127.0.0.1 and send here.
+    Out(SocketAddr),
+}
+
+impl Endpoint {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let (kind, addr) = s
+            .split_once(':')
+            .ok_or_else(|| format!("`{s}`: expected udpin:ADDR:PORT or udpout:ADDR:PORT"))?;
+        let a: SocketAddr = addr
+            .parse()
+            .map_err(|e| format!("`{s}`: `{addr}` is not ADDR:PORT ({e})"))?;
+        match kind {
+            "udpin" => Ok(Endpoint::In(a)),
+            "udpout" => Ok(Endpoint::Out(a)),
+            k => Err(format!("`{s}`: unknown transport `{k}` (udpin or udpout)")),
+        }
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        match self {
+            Endpoint::In(a) | Endpoint::Out(a) => *a,
+        }
+    }
+}
+
+impl LiveSpec {
+    /// Errors name the key, e.g. `live.vehicles[1].sensor`.
+    pub fn validate(&self, n_uavs: usize) -> Result<(), String> {
+        if self.vehicles.len() != n_uavs {
+            return Err(format!(
+                "`live.vehicles`: {} vehicles for {n_uavs} UAVs in [[uavs]]",
+                self.vehicles.len()
+            ));
+        }
+        if !(self.assimilation_lag_s.is_finite() && self.assimilation_lag_s >= 0.0) {
+            return Err(format!(
+                "`live.assimilation_lag_s`: must be finite and ≥ 0, got {}",
+                self.assimilation_lag_s
+            ));
+        }
+        for (i, v) in self.vehicles.iter().enumerate() {
+            let key = |k: &str| format!("`live.vehicles[{i}].{k}`");
+            Endpoint::parse(&v.connection).map_err(|e| format!("{}: {e}", key("connection")))?;
+            if v.system_id == 0 {
+                return Err(format!("{}: 0 is the broadcast id", key("system_id")));
+            }
+            if v.sensor.is_empty() || v.sensor.len() > 10 {
+                return Err(format!(
+                    "{}: `{}` must have 1 to 10 bytes",
+                    key("sensor"),
+                    v.sensor
+                ));
+            }
+            if !(v.timeout_s.is_finite() && v.timeout_s > 0.0) {
+                return Err(format!(
+                    "{}: must be positive, got {}",
+                    key("timeout_s"),
+                    v.timeout_s
+                ));
+            }
+            if self.vehicles[..i]
+                .iter()
+                .any(|o| o.system_id == v.system_id)
+            {
+                return Err(format!(
+                    "{}: {} is used twice",
+                    key("system_id"),
+                    v.system_id
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Read a 32-byte signing key: 32 raw bytes, or 64 hex digits (whitespace ignored).
+pub fn read_signing_key(path: &Path) -> Result<[u8; 32], String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if bytes.len() == 32 {
+        let mut k = [0u8; 32];
+        k.copy_from_slice(&bytes);
+        return Ok(k);
+    }
+    let text: String = String::from_utf8_lossy(&bytes)
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect();
+    let raw = super::log::from_hex(&text).ok_or_else(|| {
+        format!(
+            "{}: a signing key is 32 raw bytes or 64 hex digits",
+            path.display()
+        )
+    })?;
+    raw.try_into().map_err(|_| {
+        format!(
+            "{}: a signing key is 32 raw bytes or 64 hex digits",
+            path.display()
+        )
+    })
+}
