@@ -139,6 +139,54 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// A simulated fleet speaking MAVLink over UDP to the `[live]` vehicles' addresses:
+    /// the paper's UAVs flying uploaded missions over the true process.
+    FlySim {
+        scenario: PathBuf,
+        /// Vehicle seconds per wall second.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Fraction of packets dropped in each direction, in [0, 1).
+        #[arg(long, default_value_t = 0.0)]
+        drop: f64,
+        /// NACK the first mission upload.
+        #[arg(long)]
+        nack_first: bool,
+        /// Ignore the first mission upload (and its retries).
+        #[arg(long)]
+        ignore_first: bool,
+        /// Ask for items with the legacy MISSION_REQUEST.
+        #[arg(long)]
+        legacy_request: bool,
+        /// ArduPilot conventions: home item at seq 0.
+        #[arg(long)]
+        ardupilot_home: bool,
+        /// `UAV:T1:T2`: UAV (1-based) is silent from T1 to T2 s of vehicle time; repeatable.
+        #[arg(long = "silent")]
+        silent: Vec<String>,
+        /// Seed of the packet drops.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write the true θ and c every `strategies.record_dt` as CSV.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Sign with this key file (32 raw bytes or 64 hex digits).
+        #[arg(long)]
+        signing_key: Option<PathBuf>,
+    },
+    /// Fly the `[live]` vehicles over MAVLink: assimilate their readings, replan every
+    /// D_t and send the plans; writes the run directory and `log.jsonl` as it goes.
+    Live {
+        scenario: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Recompute a live run from its `log.jsonl` alone, into `--out`.
+    Replay {
+        log: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run one strategy, same output layout as `compare`.
     Run {
         scenario: PathBuf,
@@ -326,6 +374,46 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             let r = app::merge_shards(&dirs, &out)?;
             print!("{}", app::markdown_table(&r.stats));
             println!("{} runs merged into {}", r.rows.len(), out.display());
+        }
+        Command::FlySim {
+            scenario,
+            speed,
+            drop,
+            nack_first,
+            ignore_first,
+            legacy_request,
+            ardupilot_home,
+            silent,
+            seed,
+            truth,
+            signing_key,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let opts = app::fly_sim_options(
+                speed,
+                drop,
+                (nack_first, ignore_first, legacy_request, ardupilot_home),
+                &silent,
+                seed,
+                truth,
+                signing_key.as_deref(),
+            )?;
+            let stop = std::sync::atomic::AtomicBool::new(false);
+            let r =
+                spillsense::live::sim::fly_sim(&s, &opts, &stop).map_err(app::AppError::Invalid)?;
+            println!(
+                "fly-sim: flew to t = {:.1} s; {} packets sent, {} dropped; missions accepted per UAV {:?}",
+                r.t_end, r.packets_sent, r.packets_dropped, r.missions_accepted
+            );
+        }
+        Command::Live { scenario, out } => {
+            let s = Scenario::load(&scenario)?;
+            let r = app::live(&s, &out, !cli.quiet)?;
+            print!("{r}");
+        }
+        Command::Replay { log, out } => {
+            let r = app::replay(&log, &out)?;
+            print!("{r}");
         }
         Command::Run {
             scenario,

@@ -7,6 +7,7 @@ mod error;
 mod estimates;
 mod export;
 mod geo_example;
+mod live;
 mod simulate;
 mod sweep;
 mod sweep_csv;
@@ -30,6 +31,7 @@ pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
     GEO_EXAMPLE_TOML,
 };
+pub use live::{fly_sim_options, live, median_worst, replay, session_report};
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
 pub use sweep_csv::runs_csv;

@@ -45,10 +45,20 @@ pub struct PlanRecord {
     pub plans: Vec<Vec<(usize, usize)>>,
 }
 
+/// The first line: what replay needs besides the events.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// `spillsense` version that wrote the log.
+    pub version: String,
+    /// The full resolved scenario (`Scenario::to_toml`).
+    pub scenario_toml: String,
+}
+
 /// One line of the log.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Line {
+    Header { header: Header },
     Event(Event),
     Plan { plan: PlanRecord },
     Decision { decision: serde_json::Value },

@@ -86,6 +86,12 @@ pub struct LiveSpec {
     /// and still be assimilated; later ones are counted as `late`.
     #[serde(default = "lag")]
     pub assimilation_lag_s: f64,
+    /// Readings below this are refused as sensor faults (units of `c`). A physical oil
+    /// sensor reads ≥ 0, hence the default 0; the paper's discretised process
+    /// undershoots ahead of the front (to ≈ −1.6 on the paper grid, against a peak of
+    /// 3.1), so a simulated fleet reporting that truth needs a lower bound.
+    #[serde(default = "min_reading")]
+    pub min_reading: f64,
     /// Mission upload: overall timeout (ms), per-item timeout (ms) and retries.
     #[serde(default = "t1500")]
     pub upload_timeout_ms: u64,
@@ -101,6 +107,9 @@ fn gcs() -> u8 {
 }
 fn lag() -> f64 {
     1.0
+}
+fn min_reading() -> f64 {
+    0.0
 }
 fn t1500() -> u64 {
     1500

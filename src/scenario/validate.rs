@@ -285,6 +285,14 @@ impl Scenario {
             g.validate()
                 .map_err(|e| c.fail(format!("geo.{}", e.key), e.reason))?;
         }
+        if let Some(l) = &self.live {
+            l.validate(self.uavs.len())
+                .map_err(|e| ScenarioError::Invalid {
+                    file: file.to_string(),
+                    key: "live".into(),
+                    reason: e,
+                })?;
+        }
         let m = &self.mission;
         c.finite("mission.altitude_m", m.altitude_m)?;
         c.positive("mission.speed_m_s", m.speed_m_s)?;

@@ -3,3 +3,7 @@
 //! process's point value at their position as `NAMED_VALUE_FLOAT`.
 #[allow(deprecated)] // legacy MISSION_REQUEST is sent on purpose (fault switch)
 pub mod autopilot;
+mod fleet;
+pub mod vehicle;
+
+pub use fleet::{fly_sim, FlySimOptions, FlySimReport};

@@ -1,0 +1,203 @@
+//! The run directory of `live` (and `replay`), in `run`'s layout under `DIR/live/`:
+//! `timeseries.csv` (`t`, `θ̂_i`, per UAV position and whether it is lost),
+//! `plans.csv` (every plan), `uploads.csv` (every upload and its outcome),
+//! `estimate.csv` (`ĉ` every `strategies.record_dt`), `estimate.nc` and `tracks.nc`
+//! (CF-1.8: `ĉ` and its standard error `sqrt(diag P₃)` every `D_t`, with
+//! `geo.start_time`), per UAV `uav<i>.plan` (the last delivered mission, QGC) and
+//! `counters.json` (refused input by kind, uploads, lost/rejoined); `DIR/scenario.toml`.
+//! Every file is written atomically (temporary name, then rename), so a reader such as
+//! `spillsense serve` never sees half a file. Nothing in them depends on the wall clock
+//! except through logged event times, so `replay` writes the same bytes.
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::mission::UploadOutcome;
+use super::registry::UploadKind;
+use super::session::Session;
+use crate::app::EstimateRecorder;
+use crate::costmap::Area;
+use crate::io::mission::{write_qgc_plan, UavMission};
+use crate::report::write_atomic;
+use crate::scenario::Scenario;
+
+/// The outputs in memory.
+pub struct Outputs {
+    pub timeseries: String,
+    pub plans: String,
+    pub uploads: String,
+    pub estimate_csv: String,
+    pub estimates: EstimateRecorder,
+}
+
+impl Outputs {
+    pub fn new(s: &Scenario, n_uavs: usize) -> Self {
+        let mut ts = String::from("t");
+        for i in 0..s.sources.len() {
+            let _ = write!(ts, ",theta_hat_{}", i + 1);
+        }
+        for i in 0..n_uavs {
+            let _ = write!(ts, ",x_{0},y_{0},lost_{0}", i + 1);
+        }
+        ts.push_str(",readings\n");
+        let mut est = String::from("t");
+        for i in 0..s.grid().n_states() {
+            let _ = write!(est, ",c_hat_{i}");
+        }
+        est.push('\n');
+        let mut estimates = EstimateRecorder::new(s.costmap.dt_plan);
+        estimates.tracks = vec![Vec::new(); n_uavs];
+        Self {
+            timeseries: ts,
+            plans: "t,uav,status,source,areas\n".into(),
+            uploads: "plan,uav,kind,outcome,wall_ms\n".into(),
+            estimate_csv: est,
+            estimates,
+        }
+    }
+
+    pub fn plan_row(&mut self, t: f64, uav: usize, status: &str, source: &str, plan: &[Area]) {
+        let areas: Vec<String> = plan.iter().map(|a| format!("{}:{}", a.0, a.1)).collect();
+        let _ = writeln!(
+            self.plans,
+            "{t},{},{status},{source},{}",
+            uav + 1,
+            areas.join(" ")
+        );
+    }
+
+    pub fn upload_row(
+        &mut self,
+        k: usize,
+        uav: usize,
+        kind: UploadKind,
+        o: &UploadOutcome,
+        wall_ms: u64,
+    ) {
+        let kind = serde_json::to_value(kind)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default();
+        let o = match o {
+            UploadOutcome::Accepted => "accepted".to_string(),
+            UploadOutcome::Rejected { result } => format!("rejected {result}"),
+            UploadOutcome::TimedOut {
+                retries,
+                items_sent,
+            } => {
+                format!("timed out after {retries} retries, {items_sent} items sent")
+            }
+        };
+        let _ = writeln!(self.uploads, "{k},{},{kind},{o},{wall_ms}", uav + 1);
+    }
+}
+
+impl Session {
+    /// One row of the time series (and the estimate every `D_t`) at `t`.
+    pub(super) fn record_row(&mut self, t: f64) {
+        let t = (t * 1e9).round() / 1e9;
+        let mut row = format!("{t}");
+        for th in &self.obs.theta_hat {
+            let _ = write!(row, ",{th:e}");
+        }
+        let mut readings = 0;
+        for (i, v) in self.vehicles.iter().enumerate() {
+            match v.position_at(t) {
+                Some(q) => {
+                    let _ = write!(row, ",{:.3},{:.3}", q[0], q[1]);
+                    self.out.estimates.tracks[i].push((t, q));
+                }
+                None => row.push_str(",,"),
+            }
+            let _ = write!(row, ",{}", u8::from(v.lost));
+            readings += usize::from(v.last_reading.is_some());
+        }
+        let _ = writeln!(row, ",{readings}");
+        self.out.timeseries.push_str(&row);
+        let mut chat = vec![0.0; self.obs.n()];
+        self.obs.c_hat(&mut chat);
+        let mut e = format!("{t}");
+        for c in &chat {
+            let _ = write!(e, ",{c:e}");
+        }
+        e.push('\n');
+        self.out.estimate_csv.push_str(&e);
+        let every = self.out.estimates.every_s;
+        let n_rec = self.out.estimates.times.len();
+        if t >= n_rec as f64 * every - 1e-9 {
+            let var: Vec<f64> = (0..self.obs.n()).map(|i| self.obs.p3[(i, i)]).collect();
+            self.out.estimates.times.push(t);
+            self.out.estimates.estimate.push(chat);
+            self.out.estimates.variance.push(var);
+        }
+    }
+
+    /// Write the run directory `dir` (atomically, file by file).
+    pub fn write_outputs(&self, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        let io = |p: &Path| {
+            let p = p.to_path_buf();
+            move |e: std::io::Error| format!("{}: {e}", p.display())
+        };
+        let sub = dir.join("live");
+        std::fs::create_dir_all(&sub).map_err(io(&sub))?;
+        let mut files = Vec::new();
+        let p = dir.join("scenario.toml");
+        write_atomic(&p, self.s.to_toml().as_bytes()).map_err(io(&p))?;
+        files.push(p);
+        for (name, text) in [
+            ("timeseries.csv", &self.out.timeseries),
+            ("plans.csv", &self.out.plans),
+            ("uploads.csv", &self.out.uploads),
+            ("estimate.csv", &self.out.estimate_csv),
+        ] {
+            let p = sub.join(name);
+            write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+            files.push(p);
+        }
+        let lost: Vec<bool> = self.vehicles.iter().map(|v| v.lost).collect();
+        let delivered: Vec<Option<usize>> = self
+            .vehicles
+            .iter()
+            .map(|v| v.good.as_ref().map(|g| g.k))
+            .collect();
+        let doc = serde_json::json!({
+            "counters": self.counters,
+            "lost_now": lost,
+            "last_delivered_plan": delivered,
+            "observer_t": self.k_obs as f64 * self.dt,
+            "observer_error": self.observer_error.as_ref().map(|e| e.to_string()),
+            "finished": self.finished,
+        });
+        let p = sub.join("counters.json");
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
+        write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        files.push(p);
+        if self.s.geo.as_ref().is_some_and(|g| g.start_time.is_some())
+            && cfg!(feature = "netcdf")
+            && !self.out.estimates.times.is_empty()
+        {
+            let f =
+                crate::app::write_estimates(&sub, &self.s, &self.out.estimates, "spillsense live")
+                    .map_err(|e| e.to_string())?;
+            files.extend(f);
+        }
+        for (i, v) in self.vehicles.iter().enumerate() {
+            if let Some(g) = &v.good {
+                let home = v.fixes.front().map_or(g.waypoints[0].1, |f| f.q);
+                let p = sub.join(format!("uav{}.plan", i + 1));
+                write_qgc_plan(
+                    &p,
+                    &UavMission {
+                        home,
+                        waypoints: &g.waypoints,
+                    },
+                    &self.frame,
+                    &self.grid,
+                    &self.s.mission.settings(),
+                )
+                .map_err(|e| e.to_string())?;
+                files.push(p);
+            }
+        }
+        Ok(files)
+    }
+}

@@ -1,0 +1,360 @@
+//! Replanning every `D_t` and sending the plans: the cost map (35)–(41) with the point
+//! sensor, the receding-horizon plan (42) for the UAVs that are not lost, and per UAV a
+//! mission (ArduPilot: home at seq 0, real items from 1; a `DO_CHANGE_SPEED` before each
+//! waypoint so that the vehicle reaches area `k` near `t + k D_t`) or a guided target.
+//!
+//! **Replay and the time budget.** The fleet planner is exact unless its time budget
+//! (`planner.time_limit_s`) strikes; then its plan depends on the machine. Every inner
+//! solve is recorded ([`PlanRecord`]). Replay re-plans and compares when the recorded
+//! solve was not budget-limited (a mismatch is counted as a divergence and the
+//! recorded plan is used), and takes the recorded plan when it was.
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use mavlink::dialects::ardupilotmega::*;
+use serde_json::json;
+
+use super::log::{Line, PlanRecord};
+use super::mission::Upload;
+use super::registry::{SentPlan, UploadKind};
+use super::session::Session;
+use super::spec::{Autopilot, CommandMode};
+use crate::costmap::Area;
+use crate::planning::{
+    planner_for, PlanOutcome, PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings,
+};
+use crate::simulation::strategies::CostSource;
+use crate::simulation::PlanContext;
+use crate::vehicle::UavState;
+
+/// Recorded solves: written in a live run, read in a replay.
+pub struct Oracle {
+    replay: Option<VecDeque<PlanRecord>>,
+    pub index: usize,
+    pub records: Vec<PlanRecord>,
+    pub diverged: Vec<usize>,
+    pub reused: usize,
+}
+
+impl Oracle {
+    pub fn new(replay: Option<Vec<PlanRecord>>) -> Self {
+        Self {
+            replay: replay.map(VecDeque::from),
+            index: 0,
+            records: Vec::new(),
+            diverged: Vec::new(),
+            reused: 0,
+        }
+    }
+}
+
+/// The scenario's planner, recording (live) or reusing (replay) its outcomes.
+pub struct OraclePlanner {
+    inner: Box<dyn Planner + Send>,
+    oracle: Arc<Mutex<Oracle>>,
+}
+
+impl OraclePlanner {
+    pub fn new(settings: &PlannerSettings, oracle: Arc<Mutex<Oracle>>) -> Result<Self, String> {
+        Ok(Self {
+            inner: planner_for(settings).map_err(|e| e.to_string())?,
+            oracle,
+        })
+    }
+}
+
+fn status_of(r: &PlanRecord) -> PlanStatus {
+    match r.status.as_str() {
+        "optimal" => PlanStatus::Optimal,
+        "feasible" => PlanStatus::Feasible {
+            gap: f64::from_bits(r.gap_bits.unwrap_or(f64::INFINITY.to_bits())),
+        },
+        "timed_out" => PlanStatus::TimedOut,
+        "infeasible" => PlanStatus::Infeasible,
+        "invalid" => PlanStatus::Invalid("recorded".into()),
+        _ => PlanStatus::Failed("recorded".into()),
+    }
+}
+
+impl Planner for OraclePlanner {
+    fn plan(&mut self, req: &PlanRequest) -> PlanOutcome {
+        let mut o = self.oracle.lock().unwrap_or_else(|e| e.into_inner());
+        let k = o.index;
+        let recorded = o.replay.as_mut().and_then(|q| {
+            while q.front().is_some_and(|r| r.k < k) {
+                q.pop_front();
+            }
+            q.front().filter(|r| r.k == k).cloned()
+        });
+        if let Some(r) = recorded.as_ref().filter(|r| r.budget_limited) {
+            o.reused += 1;
+            let mut out = PlanOutcome::without_plan(
+                status_of(r),
+                crate::planning::Backend::Fleet,
+                Duration::ZERO,
+            );
+            out.plans = r.plans.clone();
+            out.source = if out.plans.is_empty() {
+                PlanSource::None
+            } else {
+                PlanSource::Solver
+            };
+            return out;
+        }
+        let mut out = self.inner.plan(req);
+        if let Some(r) = recorded {
+            if r.plans != out.plans || r.status != out.status.name() {
+                o.diverged.push(k);
+                out.status = status_of(&r);
+                out.plans = r.plans;
+            }
+        }
+        let rec = PlanRecord {
+            k,
+            status: out.status.name().to_string(),
+            gap_bits: match out.status {
+                PlanStatus::Feasible { gap } => Some(gap.to_bits()),
+                _ => None,
+            },
+            budget_limited: matches!(
+                out.status,
+                PlanStatus::Feasible { .. } | PlanStatus::TimedOut
+            ),
+            plans: out.plans.clone(),
+        };
+        o.records.push(rec);
+        out
+    }
+}
+
+impl Session {
+    /// The area whose `D_xy` square holds `q`, clamped to the grid (§9).
+    fn area_of(&self, q: [f64; 2]) -> Area {
+        let (ax, ay) = self.s.costmap.areas(&self.grid);
+        let d = self.d_xy();
+        let idx = |v: f64, max: usize| ((v / d + 0.5).floor().max(1.0) as usize).min(max);
+        (idx(q[0], ax), idx(q[1], ay))
+    }
+
+    fn d_xy(&self) -> f64 {
+        self.s.costmap.gamma_xy as f64 * self.grid.h
+    }
+
+    /// Replan `j` at `t = j D_t`.
+    pub(super) fn replan(&mut self, j: usize, t: f64) {
+        let boundary_ms = self.now_ms;
+        let active: Vec<(usize, [f64; 2])> = self
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| !v.lost && v.last_heard_ms.is_some())
+            .filter_map(|(i, v)| v.position_at(t).map(|q| (i, q)))
+            .collect();
+        if active.is_empty() {
+            self.decision(json!({"plan": j, "t": t, "skipped": "no vehicle with a position"}));
+            return;
+        }
+        let t0 = (t - self.s.costmap.t_past).max(0.0);
+        let past: Vec<_> = self
+            .past
+            .iter()
+            .filter(|(a, _)| *a >= t0 - 1e-9)
+            .cloned()
+            .collect();
+        let uavs: Vec<UavState> = active
+            .iter()
+            .map(|(_, q)| UavState { q: *q, r: [0.0; 2] })
+            .collect();
+        let ctx = PlanContext {
+            t,
+            model: &self.model,
+            uavs: &uavs,
+            references: &[],
+            past: &past,
+            prior_p3: self.p3_hist.front().map(|(_, m)| m),
+            p3: &self.obs.p3,
+            psi: &self.obs.psi,
+        };
+        let cost = match self.cost.cost(&ctx, &self.s.costmap) {
+            Ok((c, _)) => c,
+            Err(e) => {
+                self.decision(
+                    json!({"plan": j, "t": t, "cost_map_failed": e, "keep": "last plans"}),
+                );
+                return;
+            }
+        };
+        let starts: Vec<Area> = active.iter().map(|(_, q)| self.area_of(*q)).collect();
+        let previous: Vec<Option<Area>> = active
+            .iter()
+            .map(|(i, _)| self.vehicles[*i].previous_start)
+            .collect();
+        let req = PlanRequest::new(cost, starts.clone()).with_previous(previous);
+        self.oracle.lock().unwrap_or_else(|e| e.into_inner()).index = j;
+        let outcome = self.planner.plan(&req);
+        let records: Vec<PlanRecord> = std::mem::take(
+            &mut self
+                .oracle
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .records,
+        );
+        for r in records {
+            self.log.push(Line::Plan { plan: r });
+        }
+        for ((i, _), s) in active.iter().zip(&starts) {
+            self.vehicles[*i].previous_start = Some(*s);
+        }
+        let status = outcome.status.name();
+        let source = format!("{:?}", outcome.source).to_lowercase();
+        self.decision(json!({"plan": j, "t": t, "status": status, "source": source,
+            "uavs": active.iter().map(|a| a.0).collect::<Vec<_>>(), "plans": outcome.plans, "wall_ms": boundary_ms}));
+        self.latency.push((j, boundary_ms, None));
+        if outcome.plans.len() != active.len() {
+            return;
+        }
+        for ((i, q), plan) in active.iter().zip(&outcome.plans) {
+            self.out.plan_row(t, *i, status, &source, plan);
+            let sent = self.sent_plan(j, t, *i, *q, plan);
+            match self.live.vehicles[*i].command {
+                CommandMode::Mission => self.start_upload(*i, UploadKind::Plan, sent),
+                CommandMode::Guided => self.guided(*i, sent),
+            }
+        }
+        self.dirty = true;
+    }
+
+    fn home_at_seq0(&self, i: usize) -> bool {
+        match self.live.vehicles[i].autopilot {
+            Autopilot::Ardupilot => true,
+            Autopilot::Px4 => false,
+            Autopilot::Auto => self.vehicles[i].ardupilot.unwrap_or(false),
+        }
+    }
+
+    /// The mission of one UAV's plan: timed waypoints and the MAVLink items.
+    fn sent_plan(&self, j: usize, t: f64, i: usize, q: [f64; 2], plan: &[Area]) -> SentPlan {
+        let d_t = self.s.costmap.dt_plan;
+        let alt = self.s.mission.altitude_m as f32;
+        let item = |cmd: MavCmd, p: [f64; 2], speed: f32| {
+            let (lat, lon) = self.frame.to_geodetic(p);
+            MISSION_ITEM_INT_DATA {
+                param1: if cmd == MavCmd::MAV_CMD_DO_CHANGE_SPEED {
+                    1.0
+                } else {
+                    0.0
+                },
+                param2: if cmd == MavCmd::MAV_CMD_DO_CHANGE_SPEED {
+                    speed
+                } else {
+                    self.s.mission.acceptance_radius_m as f32
+                },
+                param3: if cmd == MavCmd::MAV_CMD_DO_CHANGE_SPEED {
+                    -1.0
+                } else {
+                    0.0
+                },
+                param4: 0.0,
+                x: if cmd == MavCmd::MAV_CMD_DO_CHANGE_SPEED {
+                    0
+                } else {
+                    (lat * 1e7).round() as i32
+                },
+                y: if cmd == MavCmd::MAV_CMD_DO_CHANGE_SPEED {
+                    0
+                } else {
+                    (lon * 1e7).round() as i32
+                },
+                z: if cmd == MavCmd::MAV_CMD_DO_CHANGE_SPEED {
+                    0.0
+                } else {
+                    alt
+                },
+                command: cmd,
+                frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                autocontinue: 1,
+                ..Default::default()
+            }
+        };
+        let mut items = Vec::new();
+        if self.home_at_seq0(i) {
+            items.push(item(MavCmd::MAV_CMD_NAV_WAYPOINT, q, 0.0));
+        }
+        let mut prev = q;
+        let mut waypoints = Vec::new();
+        for (k, a) in plan.iter().enumerate() {
+            let c = [self.d_xy() * a.0 as f64, self.d_xy() * a.1 as f64];
+            let dist = ((c[0] - prev[0]).powi(2) + (c[1] - prev[1]).powi(2)).sqrt();
+            items.push(item(
+                MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+                c,
+                (dist / d_t) as f32,
+            ));
+            items.push(item(MavCmd::MAV_CMD_NAV_WAYPOINT, c, 0.0));
+            waypoints.push((t + d_t * (k + 1) as f64, c));
+            prev = c;
+        }
+        SentPlan {
+            k: j,
+            t,
+            areas: plan.to_vec(),
+            waypoints,
+            items,
+        }
+    }
+
+    /// Start (or replace) the upload of `plan` to UAV `i`.
+    pub(super) fn start_upload(&mut self, i: usize, kind: UploadKind, plan: SentPlan) {
+        if let Some((_, old_kind, old)) = self.vehicles[i].upload.take() {
+            let now = self.now_ms;
+            self.counters.add("uploads_superseded", 1);
+            self.decision(json!({"upload": {"uav": i, "plan": old.k, "kind": old_kind, "result": {"outcome": "superseded"}, "wall_ms": now}}));
+        }
+        let v = &self.live.vehicles[i];
+        let (up, step) = Upload::start(
+            (v.system_id, v.component_id),
+            plan.items.clone(),
+            self.timeouts,
+            self.now_ms,
+        );
+        self.vehicles[i].upload = Some((up, kind, plan));
+        self.upload_step(i, step);
+    }
+
+    /// Guided: the next area as `SET_POSITION_TARGET_GLOBAL_INT` with the speed to reach
+    /// it in `D_t` (no acknowledgement exists; the log says so).
+    fn guided(&mut self, i: usize, plan: SentPlan) {
+        let Some(&(_, c)) = plan.waypoints.first() else {
+            return;
+        };
+        let v = &self.live.vehicles[i];
+        let (lat, lon) = self.frame.to_geodetic(c);
+        let q = self.vehicles[i].position_at(plan.t).unwrap_or(c);
+        let d_t = self.s.costmap.dt_plan;
+        let en =
+            self.frame
+                .velocity_to_east_north(lat, lon, [(c[0] - q[0]) / d_t, (c[1] - q[1]) / d_t]);
+        let msg = MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
+            time_boot_ms: (self.clock_t.max(0.0) * 1000.0) as u32,
+            lat_int: (lat * 1e7).round() as i32,
+            lon_int: (lon * 1e7).round() as i32,
+            alt: self.s.mission.altitude_m as f32,
+            vx: en[1] as f32,
+            vy: en[0] as f32,
+            type_mask: PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AX_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AY_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE
+                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE,
+            target_system: v.system_id,
+            target_component: v.component_id,
+            coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            ..Default::default()
+        });
+        self.send.push((i, msg));
+        let now = self.now_ms;
+        self.decision(json!({"guided": {"uav": i, "plan": plan.k, "result": "sent; guided targets are not acknowledged", "wall_ms": now}}));
+        self.vehicles[i].good = Some(plan);
+    }
+}

@@ -1,0 +1,518 @@
+//! The live session as a deterministic function of its event stream
+//! ([`super::log::Event`]): received datagrams (with their wall arrival time and link
+//! verdict) and clock ticks in, messages to send and log lines out. It reads no clock
+//! and no socket, so `replay` feeding the logged stream gets the same state.
+//!
+//! **Time.** The estimate follows the vehicles' clock: a message stamped
+//! `time_boot_ms` is at vehicle time `t = time_boot_ms / 1000` s (fly-sim boots its
+//! vehicles at scenario `t = 0`). The session clock `T` is the latest vehicle time
+//! heard. The observer (18)–(24), (33)–(34) steps `[t_k, t_k + dt]` on the nodes
+//! `t_k = k dt` (`dt = observer.dt`) once `T ≥ t_{k+1} + assimilation_lag_s`; a reading
+//! belongs to its nearest node and arrives too late when that node was used. Wall time
+//! drives only the link: upload timeouts and "lost" (`timeout_s` of silence).
+//!
+//! **Assimilation.** Each reading `y_i` is one scalar through the `point` row of (9):
+//! `C_i(q_i) = Σ_corners w (43)` at the position the vehicle reported at the reading's
+//! time (interpolated between fixes). A UAV without a valid reading at a node gives a
+//! zero row, exactly like a dropout in the closed loop. The truth is unknown: only the
+//! observer runs.
+//!
+//! **Planning.** At every `t = j D_t` the cost map (35)–(41) and the receding-horizon
+//! plan (42) over `N_H` steps for the UAVs that are not lost ([`super::replan`]).
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
+
+use faer::Mat;
+use mavlink::dialects::ardupilotmega::{MavAutopilot, MavMessage};
+use serde_json::json;
+
+use super::link::{decode, name_of, Verdict};
+use super::log::{from_hex, Event, Line, PlanRecord};
+use super::mission::{UploadOutcome, UploadTimeouts};
+use super::outputs::Outputs;
+use super::registry::{Counters, Fix, UploadKind, Vehicle};
+use super::replan::{Oracle, OraclePlanner};
+use super::spec::LiveSpec;
+use crate::estimation::{AdaptiveObserver, ObserverError};
+use crate::geo::LocalFrame;
+use crate::grid::Grid;
+use crate::planning::{PlannerSettings, RecedingPlanner};
+use crate::process::{Operators, ProcessModel};
+use crate::scenario::Scenario;
+use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
+use crate::simulation::strategies::GramianCost;
+
+/// The session: registry, observer, planner and the outputs in memory.
+pub struct Session {
+    pub(super) s: Scenario,
+    pub(super) live: LiveSpec,
+    pub(super) frame: LocalFrame,
+    pub(super) grid: Grid,
+    pub(super) model: ProcessModel,
+    pub(super) obs: AdaptiveObserver,
+    ops: [Operators; 3],
+    pub(super) dt: f64,
+    pub(super) k_obs: usize,
+    steps: usize,
+    pub(super) tick_every: usize,
+    quad_every: usize,
+    record_every: usize,
+    meas0: (MeasurementMatrix, Vec<f64>),
+    pub(super) past: VecDeque<(f64, MeasurementMatrix)>,
+    pub(super) p3_hist: VecDeque<(f64, Mat<f64>)>,
+    pub vehicles: Vec<Vehicle>,
+    pub counters: Counters,
+    pub(super) cost: GramianCost,
+    pub(super) planner: RecedingPlanner<OraclePlanner>,
+    pub(super) oracle: Arc<Mutex<Oracle>>,
+    pub(super) timeouts: UploadTimeouts,
+    /// Latest vehicle time heard, s.
+    pub clock_t: f64,
+    pub now_ms: u64,
+    pub out: Outputs,
+    /// Lines for the log, drained by the driver.
+    pub log: Vec<Line>,
+    /// Messages to send per link, drained by the driver.
+    pub send: Vec<(usize, MavMessage)>,
+    /// Set when the outputs changed (after each replan); the driver writes them.
+    pub dirty: bool,
+    pub finished: bool,
+    pub observer_error: Option<ObserverError>,
+    /// Per replan: (index, wall ms at the D_t boundary, wall ms of the last ack).
+    pub latency: Vec<(usize, u64, Option<u64>)>,
+}
+
+impl Session {
+    /// A session for a validated scenario with `[live]` and `[geo]`. `replay`: the
+    /// recorded planner outcomes ([`super::replay`]).
+    pub fn new(s: &Scenario, replay: Option<Vec<PlanRecord>>) -> Result<Self, String> {
+        let live = s.live.clone().ok_or("the scenario has no [live] section")?;
+        let frame = s
+            .geo
+            .as_ref()
+            .ok_or("live needs a [geo] section: positions arrive as latitude/longitude")?
+            .frame();
+        let model = s.process_model();
+        let grid = model.grid;
+        let dt = s.observer.dt;
+        let nv = live.vehicles.len();
+        let n = model.n_states();
+        let obs = AdaptiveObserver::new(&s.observer, n, s.sources.len(), nv, 0.0);
+        let every = |x: f64| ((x / dt).round() as usize).max(1);
+        let mut settings: PlannerSettings = s.planner.clone();
+        settings.validate().map_err(|e| e.to_string())?;
+        settings.no_fly = s.planner.no_fly.clone();
+        let oracle = Arc::new(Mutex::new(Oracle::new(replay)));
+        let inner = OraclePlanner::new(&settings, oracle.clone())?;
+        let o = model.operators(0.0);
+        let timeouts = UploadTimeouts {
+            upload_ms: live.upload_timeout_ms,
+            item_ms: live.item_timeout_ms,
+            retries: live.retries,
+        };
+        let out = Outputs::new(s, nv);
+        Ok(Self {
+            frame,
+            grid,
+            obs,
+            ops: [o.clone(), o.clone(), o],
+            dt,
+            k_obs: 0,
+            steps: (s.process.t_end / dt).round() as usize,
+            tick_every: every(s.costmap.dt_plan),
+            quad_every: every(s.costmap.quadrature_dt),
+            record_every: every(s.strategies.record_dt),
+            meas0: (MeasurementMatrix::default(), Vec::new()),
+            past: VecDeque::new(),
+            p3_hist: VecDeque::new(),
+            vehicles: (0..nv).map(|_| Vehicle::default()).collect(),
+            counters: Counters::default(),
+            cost: GramianCost {
+                sensor: SensorModel::Point,
+                p3_initial: s.observer.p3_initial,
+            },
+            planner: RecedingPlanner::new(inner, settings),
+            oracle,
+            timeouts,
+            clock_t: f64::NEG_INFINITY,
+            now_ms: 0,
+            out,
+            log: Vec::new(),
+            send: Vec::new(),
+            dirty: false,
+            finished: false,
+            observer_error: None,
+            latency: Vec::new(),
+            model,
+            live,
+            s: s.clone(),
+        })
+    }
+
+    /// The observer's time, s.
+    pub fn k_obs_t(&self) -> f64 {
+        self.k_obs as f64 * self.dt
+    }
+
+    /// `θ̂` now (24).
+    pub fn theta_hat(&self) -> &[f64] {
+        &self.obs.theta_hat
+    }
+
+    pub(super) fn decision(&mut self, v: serde_json::Value) {
+        self.log.push(Line::Decision { decision: v });
+    }
+
+    pub(super) fn reject(&mut self, kind: &str, link: usize, what: String) {
+        self.counters.add(kind, 1);
+        self.decision(json!({"reject": kind, "link": link, "wall_ms": self.now_ms, "what": what}));
+    }
+
+    /// Consume one event.
+    pub fn handle(&mut self, ev: &Event) {
+        match ev {
+            Event::Tick { wall_ms } => {
+                self.now_ms = self.now_ms.max(*wall_ms);
+                self.tick();
+            }
+            Event::Packet {
+                wall_ms,
+                link,
+                verdict,
+                hex,
+            } => {
+                self.now_ms = self.now_ms.max(*wall_ms);
+                self.packet(*link, *verdict, hex);
+                self.tick();
+            }
+        }
+        self.advance();
+    }
+
+    fn tick(&mut self) {
+        let now = self.now_ms;
+        for i in 0..self.vehicles.len() {
+            let timeout_ms = (self.live.vehicles[i].timeout_s * 1000.0) as u64;
+            let v = &mut self.vehicles[i];
+            if !v.lost
+                && v.last_heard_ms
+                    .is_some_and(|h| now.saturating_sub(h) > timeout_ms)
+            {
+                v.lost = true;
+                let t = self.clock_t;
+                self.counters.add("lost", 1);
+                self.decision(json!({"lost": i, "wall_ms": now, "t": t}));
+            }
+            let step = match self.vehicles[i].upload.as_mut() {
+                Some((up, _, _)) => up.on_tick(now),
+                None => continue,
+            };
+            self.upload_step(i, step);
+        }
+    }
+
+    fn packet(&mut self, link: usize, verdict: Verdict, hex: &str) {
+        if link >= self.vehicles.len() {
+            return self.reject(
+                "unknown_link",
+                link,
+                format!("link {link} is not configured"),
+            );
+        }
+        match verdict {
+            Verdict::Malformed => {
+                return self.reject(
+                    "malformed",
+                    link,
+                    format!("no valid MAVLink frame in {} bytes", hex.len() / 2),
+                )
+            }
+            Verdict::BadSignature => {
+                return self.reject(
+                    "bad_signature",
+                    link,
+                    "unsigned or wrongly signed frame".into(),
+                )
+            }
+            Verdict::Ok => {}
+        }
+        let Some((sys, comp, msg)) = from_hex(hex).as_deref().and_then(decode) else {
+            return self.reject("malformed", link, "frame does not decode".into());
+        };
+        let want = self.live.vehicles[link].system_id;
+        if sys != want {
+            return self.reject(
+                "unknown_system",
+                link,
+                format!("system id {sys} on the link of system {want}"),
+            );
+        }
+        let v = &mut self.vehicles[link];
+        v.last_heard_ms = Some(self.now_ms);
+        if v.lost {
+            v.lost = false;
+            self.counters.add("rejoined", 1);
+            let (now, t) = (self.now_ms, self.clock_t);
+            self.decision(json!({"rejoined": link, "wall_ms": now, "t": t}));
+        }
+        match &msg {
+            MavMessage::HEARTBEAT(h) => {
+                self.vehicles[link].ardupilot =
+                    Some(h.autopilot == MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA);
+            }
+            MavMessage::GLOBAL_POSITION_INT(p) => self.position(link, p),
+            MavMessage::NAMED_VALUE_FLOAT(r) => self.reading(link, r),
+            MavMessage::MISSION_CURRENT(c) => self.vehicles[link].mission_seq = Some(c.seq),
+            MavMessage::MISSION_ACK(_)
+            | MavMessage::MISSION_REQUEST_INT(_)
+            | MavMessage::MISSION_REQUEST(_) => {
+                let now = self.now_ms;
+                let step = match self.vehicles[link].upload.as_mut() {
+                    Some((up, _, _)) => up.on_message(now, (sys, comp), &msg),
+                    None => return,
+                };
+                self.upload_step(link, step);
+            }
+            _ => {}
+        }
+    }
+
+    fn see_time(&mut self, t: f64) {
+        if t > self.clock_t {
+            self.clock_t = t;
+        }
+    }
+
+    fn position(
+        &mut self,
+        link: usize,
+        p: &mavlink::dialects::ardupilotmega::GLOBAL_POSITION_INT_DATA,
+    ) {
+        let t = p.time_boot_ms as f64 / 1000.0;
+        let (lat, lon) = (p.lat as f64 * 1e-7, p.lon as f64 * 1e-7);
+        if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) {
+            return self.reject(
+                "bad_position",
+                link,
+                format!("lat {lat}, lon {lon} at t = {t} s"),
+            );
+        }
+        let q = self.frame.to_local(lat, lon);
+        // GLOBAL_POSITION_INT: vx north, vy east, cm/s.
+        let r = self
+            .frame
+            .velocity_to_local(lat, lon, [p.vy as f64 / 100.0, p.vx as f64 / 100.0]);
+        if !self.grid.contains(q) {
+            self.reject(
+                "position_outside_domain",
+                link,
+                format!("({:.1}, {:.1}) m at t = {t} s", q[0], q[1]),
+            );
+        }
+        if !self.vehicles[link].push_fix(Fix { t, q, r }) {
+            return self.reject(
+                "position_out_of_order",
+                link,
+                format!("t = {t} s after a later fix"),
+            );
+        }
+        self.see_time(t);
+    }
+
+    fn reading(
+        &mut self,
+        link: usize,
+        r: &mavlink::dialects::ardupilotmega::NAMED_VALUE_FLOAT_DATA,
+    ) {
+        let name = name_of(&r.name[..]);
+        if name != self.live.vehicles[link].sensor {
+            self.counters.add("other_named_value", 1);
+            return;
+        }
+        let t = r.time_boot_ms as f64 / 1000.0;
+        let y = r.value as f64;
+        self.see_time(t);
+        if !y.is_finite() {
+            return self.reject("non_finite_reading", link, format!("{y} at t = {t} s"));
+        }
+        if y < self.live.min_reading {
+            return self.reject("negative_reading", link, format!("{y} at t = {t} s"));
+        }
+        let node = (t / self.dt).round() as usize;
+        let v = &self.vehicles[link];
+        if let Some((tl, nl)) = v.last_reading {
+            if t <= tl {
+                return self.reject(
+                    "reading_out_of_order",
+                    link,
+                    format!("t = {t} s after t = {tl} s"),
+                );
+            }
+            if node > nl + 1 {
+                let missing = (node - nl - 1) as u64;
+                self.counters.add("missing_readings", missing);
+                let wall = self.now_ms;
+                self.decision(json!({"missing_readings": missing, "link": link, "from_t": tl, "to_t": t, "wall_ms": wall}));
+            }
+        }
+        self.vehicles[link].last_reading = Some((t, node));
+        if node <= self.k_obs && self.k_obs > 0 {
+            return self.reject(
+                "late_reading",
+                link,
+                format!("t = {t} s, observer at {} s", self.k_obs as f64 * self.dt),
+            );
+        }
+        let Some(q) = self.vehicles[link].position_at(t) else {
+            return self.reject("no_position", link, format!("no fix near t = {t} s"));
+        };
+        if self.grid.cell(q).is_none() {
+            return self.reject(
+                "reading_outside_domain",
+                link,
+                format!("({:.1}, {:.1}) m at t = {t} s", q[0], q[1]),
+            );
+        }
+        self.vehicles[link].readings.insert(node, (y, q));
+    }
+
+    /// `C` and `y` at node `k`: one point row per UAV (zero without a reading).
+    fn measurement(&mut self, k: usize) -> (MeasurementMatrix, Vec<f64>) {
+        let mut rows = Vec::with_capacity(self.vehicles.len());
+        let mut y = Vec::with_capacity(self.vehicles.len());
+        for v in self.vehicles.iter_mut() {
+            let val = v.readings.remove(&k);
+            // Drop what is older than this node (late ones were refused already).
+            while v.readings.first_key_value().is_some_and(|(n, _)| *n < k) {
+                v.readings.pop_first();
+            }
+            let row = match val {
+                Some((val, q)) => {
+                    y.push(val);
+                    sensor_rows(&self.grid, SensorModel::Point, Some(q))[0]
+                }
+                None => {
+                    y.push(0.0);
+                    SensorRow::default()
+                }
+            };
+            rows.push(row);
+        }
+        (
+            MeasurementMatrix {
+                ncols: self.grid.n_states(),
+                rows,
+            },
+            y,
+        )
+    }
+
+    /// Step the observer over every node the clock has passed.
+    fn advance(&mut self) {
+        let lag = self.live.assimilation_lag_s;
+        while !self.finished && (self.k_obs + 1) as f64 * self.dt + lag <= self.clock_t + 1e-9 {
+            let k = self.k_obs;
+            let t = k as f64 * self.dt;
+            if k == 0 {
+                self.meas0 = self.measurement(0);
+                self.record_row(0.0);
+            }
+            if k % self.quad_every == 0 {
+                let q: Vec<[f64; 2]> = self
+                    .vehicles
+                    .iter()
+                    .filter(|v| !v.lost)
+                    .filter_map(|v| v.position_at(t))
+                    .collect();
+                self.past.push_back((
+                    t,
+                    MeasurementMatrix::new(&self.grid, SensorModel::Point, &q, None),
+                ));
+                let tp = self.s.costmap.t_past;
+                while self.past.front().is_some_and(|(a, _)| *a < t - tp - 1e-9) {
+                    self.past.pop_front();
+                }
+            }
+            if k % self.tick_every == 0 {
+                self.p3_hist.push_back((t, self.obs.p3.clone()));
+                let t0 = (t - self.s.costmap.t_past).max(0.0);
+                while self.p3_hist.len() > 1 && self.p3_hist[1].0 <= t0 + 1e-9 {
+                    self.p3_hist.pop_front();
+                }
+                self.replan(k / self.tick_every, t);
+            }
+            let m1 = self.measurement(k + 1);
+            self.model.update(t + 0.5 * self.dt, &mut self.ops[1]);
+            self.model.update(t + self.dt, &mut self.ops[2]);
+            let r = {
+                let [o0, om, o1] = &self.ops;
+                self.obs.step(
+                    [o0, om, o1],
+                    self.dt,
+                    (&self.meas0.0, &self.meas0.1),
+                    (&m1.0, &m1.1),
+                )
+            };
+            self.ops.swap(0, 2);
+            self.meas0 = m1;
+            self.k_obs = k + 1;
+            if let Err(e) = r {
+                self.decision(json!({"observer_error": e.to_string(), "t": t + self.dt}));
+                self.observer_error = Some(e);
+                self.finished = true;
+                self.dirty = true;
+                return;
+            }
+            if self.k_obs % self.record_every == 0 {
+                self.record_row(self.k_obs as f64 * self.dt);
+            }
+            if self.k_obs >= self.steps {
+                self.finished = true;
+                self.dirty = true;
+            }
+        }
+    }
+
+    /// React to an upload's step: send, or settle its outcome.
+    pub(super) fn upload_step(&mut self, i: usize, step: super::mission::Step) {
+        for m in step.send {
+            self.send.push((i, m));
+        }
+        let Some(outcome) = step.done else { return };
+        let Some((_, kind, plan)) = self.vehicles[i].upload.take() else {
+            return;
+        };
+        let now = self.now_ms;
+        self.out.upload_row(plan.k, i, kind, &outcome, now);
+        self.decision(json!({"upload": {"uav": i, "plan": plan.k, "kind": kind, "result": outcome, "wall_ms": now}}));
+        match outcome {
+            UploadOutcome::Accepted => {
+                if let Some(l) = self.latency.iter_mut().find(|l| l.0 == plan.k) {
+                    l.2 = Some(l.2.map_or(now, |x| x.max(now)));
+                }
+                self.vehicles[i].good = Some(plan);
+                self.counters.add("uploads_accepted", 1);
+            }
+            _ => {
+                self.counters.add("uploads_failed", 1);
+                let next = match (kind, self.vehicles[i].good.clone()) {
+                    (UploadKind::Plan, Some(g)) => Some((UploadKind::Restore, g)),
+                    (UploadKind::Plan, None) => Some((UploadKind::Retry, plan)),
+                    _ => None,
+                };
+                match next {
+                    Some((k, p)) => {
+                        self.decision(
+                            json!({"fallback": {"uav": i, "kind": k, "plan": p.k, "wall_ms": now}}),
+                        );
+                        self.start_upload(i, k, p);
+                    }
+                    None => {
+                        let keeps = self.vehicles[i].good.as_ref().map(|g| g.k);
+                        self.decision(json!({"keeps_last_good_plan": {"uav": i, "plan": keeps, "wall_ms": now}}));
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,136 @@
+//! One simulated UAV: the paper's model (11)–(12) under the tracking controller (15),
+//! integrated with RK4, and the reference it tracks, rebuilt from every accepted mission
+//! or guided target. Mission items carry no times, so waypoint times come from the
+//! `MAV_CMD_DO_CHANGE_SPEED` item before each waypoint: `τ_j = τ_{j−1} + |Q_j − Q_{j−1}| /
+//! v_j`, starting from the reference in force at the switch (no jump in `q_ref`, `r_ref`,
+//! `ṙ_ref`, as in the closed loop).
+use std::sync::Arc;
+
+use mavlink::dialects::ardupilotmega::{MavCmd, MISSION_ITEM_INT_DATA};
+
+use crate::geo::LocalFrame;
+use crate::vehicle::{
+    step_rk4, Reference, SplineReference, SplineStart, SwitchedReference, UavParams, UavState,
+    Waypoint,
+};
+
+/// Shortest time between two waypoints, s (guards against a zero speed).
+const MIN_LEG_S: f64 = 0.2;
+/// Speed when a mission gives none, m s⁻¹.
+pub const DEFAULT_SPEED_M_S: f64 = 10.0;
+
+pub struct SimVehicle {
+    pub params: UavParams,
+    pub state: UavState,
+    pub reference: Arc<dyn Reference>,
+    /// Times of the current mission's waypoints (for `MISSION_CURRENT`).
+    pub waypoint_times: Vec<f64>,
+    /// Missions accepted so far.
+    pub missions: usize,
+}
+
+impl SimVehicle {
+    /// At `t = 0` the reference is the UAV's own straight line `q(0) + r(0) t`.
+    pub fn new(params: UavParams, state: UavState) -> Self {
+        let wps = [
+            Waypoint { t: 0.0, q: state.q },
+            Waypoint {
+                t: 1.0,
+                q: [state.q[0] + state.r[0], state.q[1] + state.r[1]],
+            },
+        ];
+        let reference: Arc<dyn Reference> = Arc::new(
+            SplineReference::new(&wps, SplineStart::Velocity(state.r))
+                .expect("two distinct finite waypoints make a spline"),
+        );
+        Self {
+            params,
+            state,
+            reference,
+            waypoint_times: Vec::new(),
+            missions: 0,
+        }
+    }
+
+    /// One RK4 step `[t, t + dt]`.
+    pub fn step(&mut self, t: f64, dt: f64) {
+        let (next, _) = step_rk4(&self.params, &self.state, &*self.reference, t, dt);
+        self.state = next;
+    }
+
+    /// Fly through `points` (local m) at `speeds` (m s⁻¹), from `t`.
+    pub fn follow(&mut self, t: f64, points: &[[f64; 2]], speeds: &[f64]) -> Result<(), String> {
+        let mut prev = self.reference.eval(t).q;
+        let mut tau = t;
+        let mut wps = Vec::with_capacity(points.len());
+        for (p, v) in points.iter().zip(speeds) {
+            let d = ((p[0] - prev[0]).powi(2) + (p[1] - prev[1]).powi(2)).sqrt();
+            let v = if v.is_finite() && *v > 0.0 {
+                *v
+            } else {
+                DEFAULT_SPEED_M_S
+            };
+            tau += (d / v).max(MIN_LEG_S);
+            wps.push(Waypoint { t: tau, q: *p });
+            prev = *p;
+        }
+        if wps.is_empty() {
+            return Err("a mission without waypoints".into());
+        }
+        let s =
+            SplineReference::replan_from(&*self.reference, t, &wps).map_err(|e| e.to_string())?;
+        self.reference = Arc::new(SwitchedReference::new(
+            self.reference.clone(),
+            Arc::new(s),
+            t,
+        ));
+        self.waypoint_times = wps.iter().map(|w| w.t).collect();
+        self.missions += 1;
+        Ok(())
+    }
+
+    /// Start a mission at `t`: waypoints and speeds from the items (seq 0 skipped when it
+    /// is ArduPilot's home).
+    pub fn start_mission(
+        &mut self,
+        t: f64,
+        items: &[MISSION_ITEM_INT_DATA],
+        home_at_seq0: bool,
+        frame: &LocalFrame,
+    ) -> Result<(), String> {
+        let (points, speeds) = mission_path(items, home_at_seq0, frame);
+        self.follow(t, &points, &speeds)
+    }
+
+    /// Index of the next waypoint at `t` (1-based with a home item, like ArduPilot).
+    pub fn current_seq(&self, t: f64) -> usize {
+        self.waypoint_times.iter().filter(|&&w| w <= t).count()
+    }
+}
+
+/// The waypoints (local m) and the speed in force at each (m s⁻¹) of a mission.
+pub fn mission_path(
+    items: &[MISSION_ITEM_INT_DATA],
+    home_at_seq0: bool,
+    frame: &LocalFrame,
+) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let mut speed = DEFAULT_SPEED_M_S;
+    let mut points = Vec::new();
+    let mut speeds = Vec::new();
+    let skip = usize::from(home_at_seq0);
+    for it in items.iter().skip(skip) {
+        match it.command {
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED => {
+                if it.param2.is_finite() && it.param2 > 0.0 {
+                    speed = it.param2 as f64;
+                }
+            }
+            MavCmd::MAV_CMD_NAV_WAYPOINT => {
+                points.push(frame.to_local(it.x as f64 * 1e-7, it.y as f64 * 1e-7));
+                speeds.push(speed);
+            }
+            _ => {}
+        }
+    }
+    (points, speeds)
+}
