@@ -840,6 +840,7 @@ mod netcdf_files {
             command: "spillsense run paper.toml",
             source: "spillsense 0.1.0",
             scenario_toml: "[geo]\norigin = [60.0, 5.0]\n",
+            created_unix_s: None,
         }
     }
 

@@ -49,6 +49,7 @@ fn libnetcdf_reads_the_pure_rust_estimate() {
         command: "spillsense run x.toml",
         source: "spillsense",
         scenario_toml: "[geo]\n",
+        created_unix_s: None,
     };
     write_estimate_netcdf(&path, &series, &frame, &epoch(), &meta).unwrap();
     let f = netcdf::open(&path).unwrap();

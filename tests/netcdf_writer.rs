@@ -25,6 +25,7 @@ fn meta() -> CfMetadata<'static> {
         command: "spillsense run test.toml",
         source: "spillsense test",
         scenario_toml: "[geo]\norigin = [60.0, 5.0]\n# Grøtli et al.\n",
+        created_unix_s: None,
     }
 }
 

@@ -76,6 +76,17 @@ pub fn write_estimates(
     rec: &EstimateRecorder,
     command: &str,
 ) -> Result<Vec<PathBuf>, AppError> {
+    write_estimates_created(out_dir, s, rec, command, None)
+}
+
+/// [`write_estimates`] with a fixed creation time (Unix s) in `history`.
+pub fn write_estimates_created(
+    out_dir: &Path,
+    s: &Scenario,
+    rec: &EstimateRecorder,
+    command: &str,
+    created_unix_s: Option<u64>,
+) -> Result<Vec<PathBuf>, AppError> {
     let geo = s.geo.as_ref().ok_or_else(|| {
         AppError::Invalid("the CF outputs need a [geo] section with an origin".into())
     })?;
@@ -85,7 +96,15 @@ pub fn write_estimates(
             AppError::Invalid("the CF outputs need `geo.start_time` (the UTC time of t = 0)".into())
         })?
         .map_err(|e| AppError::Invalid(e.to_string()))?;
-    write_cf(out_dir, s, rec, command, &geo.frame(), &epoch)
+    write_cf(
+        out_dir,
+        s,
+        rec,
+        command,
+        &geo.frame(),
+        &epoch,
+        created_unix_s,
+    )
 }
 
 #[cfg(feature = "netcdf")]
@@ -96,6 +115,7 @@ fn write_cf(
     command: &str,
     frame: &crate::geo::LocalFrame,
     epoch: &crate::geo::Epoch,
+    created_unix_s: Option<u64>,
 ) -> Result<Vec<PathBuf>, AppError> {
     use crate::io::cf_writer::{
         write_estimate_netcdf, write_tracks_netcdf, CfMetadata, EstimateSeries, TrackSeries,
@@ -110,6 +130,7 @@ fn write_cf(
         command,
         source: &source,
         scenario_toml: &toml,
+        created_unix_s,
     };
     let series = EstimateSeries {
         grid: s.grid(),
@@ -151,6 +172,7 @@ fn write_cf(
     _command: &str,
     _frame: &crate::geo::LocalFrame,
     _epoch: &crate::geo::Epoch,
+    _created_unix_s: Option<u64>,
 ) -> Result<Vec<PathBuf>, AppError> {
     Err(AppError::Invalid(
         "estimate.nc and tracks.nc: this spillsense was built without NetCDF support (rebuild with the `netcdf` feature)".into(),

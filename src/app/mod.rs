@@ -25,7 +25,9 @@ pub use compare::{
     write_outputs, StrategyRun, SummaryDoc, FRAME,
 };
 pub use error::AppError;
-pub use estimates::{run_geo, run_geo_report, write_estimates, EstimateRecorder};
+pub use estimates::{
+    run_geo, run_geo_report, write_estimates, write_estimates_created, EstimateRecorder,
+};
 pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
 pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,

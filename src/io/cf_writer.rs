@@ -35,6 +35,9 @@ pub struct CfMetadata<'a> {
     pub source: &'a str,
     /// The scenario file's text, embedded as the global attribute `scenario`.
     pub scenario_toml: &'a str,
+    /// Creation time for `history`, Unix s; `None`: now. A replayed run passes the
+    /// original's, so that its files are byte-identical.
+    pub created_unix_s: Option<u64>,
 }
 
 /// Estimated concentration and the diagonal of `P₃` at a sequence of times.
@@ -58,11 +61,13 @@ pub struct TrackSeries<'a> {
     pub samples: &'a [(f64, [f64; 2])],
 }
 
-fn now_iso() -> String {
-    let s = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs() as f64)
-        .unwrap_or(0.0);
+fn created_iso(at: Option<u64>) -> String {
+    let s = at.map(|s| s as f64).unwrap_or_else(|| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs() as f64)
+            .unwrap_or(0.0)
+    });
     Epoch { unix_seconds: s }.to_iso8601()
 }
 
@@ -71,7 +76,11 @@ fn globals(f: &mut NcOut, meta: &CfMetadata, frame: &LocalFrame) -> Result<(), N
     f.add_attribute("title", meta.title)?;
     f.add_attribute(
         "history",
-        format!("{} created by: {}", now_iso(), meta.command),
+        format!(
+            "{} created by: {}",
+            created_iso(meta.created_unix_s),
+            meta.command
+        ),
     )?;
     f.add_attribute("source", meta.source)?;
     f.add_attribute(

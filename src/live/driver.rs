@@ -46,7 +46,11 @@ pub fn run_live(
     stop: &AtomicBool,
 ) -> Result<Session, String> {
     let live = s.live.clone().ok_or("the scenario has no [live] section")?;
-    let mut session = Session::new(s, None)?;
+    let started_unix_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let mut session = Session::new(s, None, started_unix_s)?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut links = Vec::new();
     let mut signing: Vec<Option<Signing>> = Vec::new();
@@ -80,6 +84,7 @@ pub fn run_live(
             header: Header {
                 version: env!("CARGO_PKG_VERSION").into(),
                 scenario_toml: s.to_toml(),
+                started_unix_s,
             },
         },
     )?;

@@ -52,6 +52,9 @@ pub struct Header {
     pub version: String,
     /// The full resolved scenario (`Scenario::to_toml`).
     pub scenario_toml: String,
+    /// UTC start of the live run, Unix s (the `history` of the NetCDF outputs).
+    #[serde(default)]
+    pub started_unix_s: u64,
 }
 
 /// One line of the log.

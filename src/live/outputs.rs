@@ -175,9 +175,14 @@ impl Session {
             && cfg!(feature = "netcdf")
             && !self.out.estimates.times.is_empty()
         {
-            let f =
-                crate::app::write_estimates(&sub, &self.s, &self.out.estimates, "spillsense live")
-                    .map_err(|e| e.to_string())?;
+            let f = crate::app::write_estimates_created(
+                &sub,
+                &self.s,
+                &self.out.estimates,
+                "spillsense live",
+                Some(self.started_unix_s),
+            )
+            .map_err(|e| e.to_string())?;
             files.extend(f);
         }
         for (i, v) in self.vehicles.iter().enumerate() {

@@ -40,7 +40,7 @@ pub fn replay(log: &Path, out: &Path) -> Result<ReplayReport, String> {
             _ => None,
         })
         .collect();
-    let mut session = Session::new(&s, Some(plans))?;
+    let mut session = Session::new(&s, Some(plans), header.started_unix_s)?;
     let mut events = 0;
     for l in &lines {
         if let Line::Event(ev) = l {

@@ -80,12 +80,18 @@ pub struct Session {
     pub observer_error: Option<ObserverError>,
     /// Per replan: (index, wall ms at the D_t boundary, wall ms of the last ack).
     pub latency: Vec<(usize, u64, Option<u64>)>,
+    /// UTC start of the live run, Unix s (from the log's header in a replay).
+    pub started_unix_s: u64,
 }
 
 impl Session {
     /// A session for a validated scenario with `[live]` and `[geo]`. `replay`: the
     /// recorded planner outcomes ([`super::replay`]).
-    pub fn new(s: &Scenario, replay: Option<Vec<PlanRecord>>) -> Result<Self, String> {
+    pub fn new(
+        s: &Scenario,
+        replay: Option<Vec<PlanRecord>>,
+        started_unix_s: u64,
+    ) -> Result<Self, String> {
         let live = s.live.clone().ok_or("the scenario has no [live] section")?;
         let frame = s
             .geo
@@ -143,6 +149,7 @@ impl Session {
             finished: false,
             observer_error: None,
             latency: Vec::new(),
+            started_unix_s,
             model,
             live,
             s: s.clone(),
