@@ -54,6 +54,8 @@ pub struct Vehicle {
     pub readings: BTreeMap<usize, (f64, [f64; 2])>,
     /// Vehicle time of the last reading (s) and its node.
     pub last_reading: Option<(f64, usize)>,
+    /// Node of the first reading.
+    pub first_reading_node: Option<usize>,
     pub mission_seq: Option<u16>,
     /// The last plan the vehicle acknowledged.
     pub good: Option<SentPlan>,

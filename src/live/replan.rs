@@ -311,6 +311,8 @@ impl Session {
             self.counters.add("uploads_superseded", 1);
             self.decision(json!({"upload": {"uav": i, "plan": old.k, "kind": old_kind, "result": {"outcome": "superseded"}, "wall_ms": now}}));
         }
+        let now = self.now_ms;
+        self.decision(json!({"upload_start": {"uav": i, "plan": plan.k, "kind": kind, "items": plan.items.len(), "wall_ms": now}}));
         let v = &self.live.vehicles[i];
         let (up, step) = Upload::start(
             (v.system_id, v.component_id),

@@ -338,6 +338,7 @@ impl Session {
         }
         let t = r.time_boot_ms as f64 / 1000.0;
         let y = r.value as f64;
+        self.counters.add("readings", 1);
         self.see_time(t);
         if !y.is_finite() {
             return self.reject("non_finite_reading", link, format!("{y} at t = {t} s"));
@@ -363,6 +364,7 @@ impl Session {
             }
         }
         self.vehicles[link].last_reading = Some((t, node));
+        self.vehicles[link].first_reading_node.get_or_insert(node);
         if node <= self.k_obs && self.k_obs > 0 {
             return self.reject(
                 "late_reading",

@@ -51,6 +51,9 @@ pub struct FlySimReport {
     pub packets_sent: usize,
     pub packets_dropped: usize,
     pub missions_accepted: Vec<usize>,
+    /// Per UAV: readings handed to the socket, and readings lost to the drop fault.
+    pub readings_sent: Vec<usize>,
+    pub readings_dropped: Vec<usize>,
     pub t_end: f64,
 }
 
@@ -115,6 +118,8 @@ pub fn fly_sim(
     let mut drop_rng = ChaCha8Rng::seed_from_u64(opts.seed ^ 0x5eed);
     let mut report = FlySimReport {
         missions_accepted: vec![0; uavs.len()],
+        readings_sent: vec![0; uavs.len()],
+        readings_dropped: vec![0; uavs.len()],
         ..Default::default()
     };
     let mut truth = String::from("t");
@@ -202,6 +207,8 @@ pub fn fly_sim(
                 }));
             }
             for m in out {
+                let reading = matches!(m, MavMessage::NAMED_VALUE_FLOAT(_));
+                let (sent0, dropped0) = (report.packets_sent, report.packets_dropped);
                 send(
                     &mut links[i],
                     vcfg.system_id,
@@ -212,6 +219,10 @@ pub fn fly_sim(
                     &mut drop_rng,
                     &mut report,
                 );
+                if reading {
+                    report.readings_sent[i] += report.packets_sent - sent0;
+                    report.readings_dropped[i] += report.packets_dropped - dropped0;
+                }
             }
         }
         if t >= t_stop {
