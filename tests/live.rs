@@ -465,3 +465,78 @@ fn signing_refuses_unsigned_and_wrongly_signed_packets() {
     let r = spillsense::live::replay(&out.join("log.jsonl"), &dir.path().join("replay")).unwrap();
     assert_eq!(r.session.counters, session.counters);
 }
+
+/// A short scenario (30 s of vehicle time).
+fn short(extra: &str, command: &str) -> Scenario {
+    let text = std::fs::read_to_string("scenarios/live/paper.toml").expect("scenario");
+    let text = text
+        .replace("t_end = 300.0", "t_end = 30.0")
+        .replace(
+            "snapshot_times = [0.0, 100.0, 300.0]",
+            "snapshot_times = [0.0, 30.0]",
+        )
+        .replace("command = \"mission\"", &format!("command = \"{command}\""))
+        .replace("127.0.0.1:14551", &format!("127.0.0.1:{}", free_port()))
+        .replace("127.0.0.1:14552", &format!("127.0.0.1:{}", free_port()));
+    let text = text.replace("[live]\n", &format!("[live]\n{extra}"));
+    Scenario::from_toml_str(&text, "short live scenario").expect("valid scenario")
+}
+
+#[test]
+fn ardupilot_home_item_and_legacy_requests_end_to_end() {
+    let s = short("", "mission");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: SPEED,
+        ardupilot_home: true,
+        faults: spillsense::live::sim::autopilot::ReceiverFaults {
+            legacy_request: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (session, sim) = fly(&s, opts, &out);
+    assert!(session.finished);
+    // 7 replans at D_t = 5 s in [0, 30] s; the UAVs flew (nearly) all of them.
+    assert!(
+        sim.missions_accepted.iter().all(|&m| m >= 5),
+        "{:?}",
+        sim.missions_accepted
+    );
+    // From the heartbeat, live knew the autopilot and put home first: 1 + 2 N_H items.
+    for v in &session.vehicles {
+        assert_eq!(v.ardupilot, Some(true));
+        let g = v.good.as_ref().expect("a delivered plan");
+        assert_eq!(g.items.len(), 1 + 2 * s.costmap.steps);
+    }
+}
+
+#[test]
+fn guided_targets_reach_the_vehicles() {
+    let s = short("", "guided");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: SPEED,
+        ..Default::default()
+    };
+    let (session, _) = fly(&s, opts, &out);
+    assert!(session.finished);
+    let d = log_decisions(&out);
+    assert!(
+        d.iter().all(|v| v.get("upload_start").is_none()),
+        "no mission uploads in guided mode"
+    );
+    let guided = d.iter().filter(|v| v.get("guided").is_some()).count();
+    assert!(guided >= 2 * 6, "{guided} guided targets");
+    // The UAVs followed: each ends within one area (50 m) plus tracking error of the
+    // target of the last plan it got (the first step of a plan made ≤ 5 s earlier).
+    for (i, v) in session.vehicles.iter().enumerate() {
+        let g = v.good.as_ref().unwrap();
+        let target = g.waypoints[0].1;
+        let q = v.fixes.back().unwrap().q;
+        let d = ((q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2)).sqrt();
+        assert!(d < 100.0, "UAV {i} is {d:.0} m from its guided target");
+    }
+}

@@ -134,3 +134,65 @@ pub fn mission_path(
     }
     (points, speeds)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mission_path_skips_ardupilot_home_and_takes_speeds() {
+        let frame = LocalFrame::new(63.43, 10.39, 0.0);
+        let wp = |q: [f64; 2]| {
+            let (lat, lon) = frame.to_geodetic(q);
+            MISSION_ITEM_INT_DATA {
+                x: (lat * 1e7).round() as i32,
+                y: (lon * 1e7).round() as i32,
+                command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+                ..Default::default()
+            }
+        };
+        let speed = |v: f32| MISSION_ITEM_INT_DATA {
+            param2: v,
+            command: MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            ..Default::default()
+        };
+        let items = [
+            wp([0.0, 0.0]),
+            speed(7.0),
+            wp([50.0, 0.0]),
+            wp([100.0, 0.0]),
+        ];
+        let (p, v) = mission_path(&items, true, &frame);
+        assert_eq!(p.len(), 2, "home dropped");
+        assert!(
+            (p[0][0] - 50.0).abs() < 0.02 && (p[1][0] - 100.0).abs() < 0.02,
+            "{p:?}"
+        );
+        assert_eq!(v, [7.0, 7.0]);
+        let (p, v) = mission_path(&items, false, &frame);
+        assert_eq!(p.len(), 3);
+        assert_eq!(v, [DEFAULT_SPEED_M_S, 7.0, 7.0]);
+    }
+
+    #[test]
+    fn following_a_mission_reaches_its_waypoints_on_time() {
+        let mut v = SimVehicle::new(
+            UavParams::default(),
+            UavState {
+                q: [0.0, 0.0],
+                r: [10.0, 0.0],
+            },
+        );
+        v.follow(0.0, &[[50.0, 0.0], [100.0, 0.0]], &[10.0, 10.0])
+            .unwrap();
+        let dt = 0.1;
+        for k in 0..100 {
+            v.step(k as f64 * dt, dt);
+        }
+        // At t = 10 s the reference is at the last waypoint; the controller (15) tracks
+        // it to within a few metres (Table I gains).
+        let e = (v.state.q[0] - 100.0).hypot(v.state.q[1]);
+        assert!(e < 5.0, "{e} m off at t = 10 s");
+        assert_eq!(v.current_seq(10.0), 2);
+    }
+}
