@@ -186,7 +186,7 @@ impl Session {
             files.extend(f);
         }
         for (i, v) in self.vehicles.iter().enumerate() {
-            if let Some(g) = &v.good {
+            if let Some(g) = v.good.as_ref().filter(|g| !g.waypoints.is_empty()) {
                 let home = v.fixes.front().map_or(g.waypoints[0].1, |f| f.q);
                 let p = sub.join(format!("uav{}.plan", i + 1));
                 write_qgc_plan(
