@@ -174,7 +174,8 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
     // DO_CHANGE_SPEED instead of the closed loop's timed splines, and the adaptive
     // planner turns such timing changes into different paths; where the UAVs flew
     // decides how well c is known. The tolerances below cover that spread with a margin
-    // and still fail for an estimate that does not adapt (static sensors: 16.5, 982).
+    // and still fail for an estimate that does not adapt (static sensors on the paper
+    // scenario: 16.5 and 982).
     assert!(
         (it - rt).abs() <= 0.35 * rt,
         "∫‖θ−θ̂‖: live {it} vs run {rt}"
