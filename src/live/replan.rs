@@ -360,3 +360,71 @@ impl Session {
         self.vehicles[i].good = Some(plan);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costmap::CostMap;
+
+    fn request() -> PlanRequest {
+        let mut cost = CostMap::new(3, 5, 5);
+        for k in 1..=3 {
+            for n in 1..=5 {
+                for m in 1..=5 {
+                    cost.set(k, m, n, (m + 2 * n + k) as f64);
+                }
+            }
+        }
+        PlanRequest::new(cost, vec![(3, 3)])
+    }
+
+    fn record(budget_limited: bool, plans: Vec<Vec<Area>>) -> PlanRecord {
+        PlanRecord {
+            k: 0,
+            status: if budget_limited {
+                "feasible"
+            } else {
+                "optimal"
+            }
+            .into(),
+            gap_bits: budget_limited.then(|| 0.25f64.to_bits()),
+            budget_limited,
+            plans,
+        }
+    }
+
+    #[test]
+    fn live_records_every_solve() {
+        let oracle = Arc::new(Mutex::new(Oracle::new(None)));
+        let mut p = OraclePlanner::new(&PlannerSettings::default(), oracle.clone()).unwrap();
+        let out = p.plan(&request());
+        let o = oracle.lock().unwrap();
+        assert_eq!(o.records.len(), 1);
+        assert_eq!(o.records[0].plans, out.plans);
+        assert_eq!(o.records[0].status, out.status.name());
+    }
+
+    #[test]
+    fn replay_reuses_a_budget_limited_plan_and_flags_a_diverging_exact_one() {
+        // A plan no solver would return for this map: reused as recorded.
+        let odd = vec![vec![(2, 2), (1, 1), (2, 1)]];
+        let oracle = Arc::new(Mutex::new(Oracle::new(Some(vec![record(
+            true,
+            odd.clone(),
+        )]))));
+        let mut p = OraclePlanner::new(&PlannerSettings::default(), oracle.clone()).unwrap();
+        let out = p.plan(&request());
+        assert_eq!(out.plans, odd);
+        assert_eq!(out.status, PlanStatus::Feasible { gap: 0.25 });
+        assert_eq!(oracle.lock().unwrap().reused, 1);
+        // Not budget-limited: re-planned, found different, counted, recorded one used.
+        let oracle = Arc::new(Mutex::new(Oracle::new(Some(vec![record(
+            false,
+            odd.clone(),
+        )]))));
+        let mut p = OraclePlanner::new(&PlannerSettings::default(), oracle.clone()).unwrap();
+        let out = p.plan(&request());
+        assert_eq!(out.plans, odd);
+        assert_eq!(oracle.lock().unwrap().diverged, vec![0]);
+    }
+}
