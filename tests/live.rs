@@ -518,29 +518,39 @@ fn ardupilot_home_item_and_legacy_requests_end_to_end() {
 
 #[test]
 fn guided_targets_reach_the_vehicles() {
-    let s = short("", "guided");
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let opts = FlySimOptions {
-        speed: SPEED,
-        ..Default::default()
-    };
-    let (session, _) = fly(&s, opts, &out);
-    assert!(session.finished);
-    let d = log_decisions(&out);
-    assert!(
-        d.iter().all(|v| v.get("upload_start").is_none()),
-        "no mission uploads in guided mode"
-    );
-    let guided = d.iter().filter(|v| v.get("guided").is_some()).count();
-    assert!(guided >= 2 * 6, "{guided} guided targets");
-    // The UAVs followed: each ends within one area (50 m) plus tracking error of the
-    // target of the last plan it got (the first step of a plan made ≤ 5 s earlier).
-    for (i, v) in session.vehicles.iter().enumerate() {
-        let g = v.good.as_ref().unwrap();
-        let target = g.waypoints[0].1;
-        let q = v.fixes.back().unwrap().q;
-        let d = ((q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2)).sqrt();
-        assert!(d < 100.0, "UAV {i} is {d:.0} m from its guided target");
+    // PX4 (fly-sim's default heartbeat): MAV_CMD_DO_REPOSITION; ArduPilot:
+    // SET_POSITION_TARGET_GLOBAL_INT.
+    for ardupilot in [false, true] {
+        let s = short("", "guided");
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run");
+        let opts = FlySimOptions {
+            speed: SPEED,
+            ardupilot_home: ardupilot,
+            ..Default::default()
+        };
+        let (session, _) = fly(&s, opts, &out);
+        assert!(session.finished);
+        let d = log_decisions(&out);
+        assert!(
+            d.iter().all(|v| v.get("upload_start").is_none()),
+            "no mission uploads in guided mode"
+        );
+        let guided = d.iter().filter(|v| v.get("guided").is_some()).count();
+        assert!(guided >= 2 * 6, "{guided} guided targets");
+        // The UAVs followed: each ends within half an area (25 m) of the target of the
+        // last plan it got (sent at t = 25 s, to be reached at 30 s, checked at ≈ 31 s;
+        // the tracking error of (15) is a few metres); without the targets they would
+        // fly straight on at 13–15 m/s and leave the 500 m domain.
+        for (i, v) in session.vehicles.iter().enumerate() {
+            let g = v.good.as_ref().unwrap();
+            let target = g.waypoints[0].1;
+            let q = v.fixes.back().unwrap().q;
+            let d = ((q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2)).sqrt();
+            assert!(
+                d < 25.0,
+                "UAV {i} (ArduPilot {ardupilot}) is {d:.0} m from its target"
+            );
+        }
     }
 }

@@ -324,8 +324,9 @@ impl Session {
         self.upload_step(i, step);
     }
 
-    /// Guided: the next area as `SET_POSITION_TARGET_GLOBAL_INT` with the speed to reach
-    /// it in `D_t` (no acknowledgement exists; the log says so).
+    /// Guided: the next area with the speed to reach it in `D_t`, as ArduPilot's
+    /// `SET_POSITION_TARGET_GLOBAL_INT` or PX4's `MAV_CMD_DO_REPOSITION` (`COMMAND_INT`).
+    /// Delivery is not confirmed (the log says so; PX4's `COMMAND_ACK` is not awaited).
     fn guided(&mut self, i: usize, plan: SentPlan) {
         let Some(&(_, c)) = plan.waypoints.first() else {
             return;
@@ -337,23 +338,44 @@ impl Session {
         let en =
             self.frame
                 .velocity_to_east_north(lat, lon, [(c[0] - q[0]) / d_t, (c[1] - q[1]) / d_t]);
-        let msg = MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
-            time_boot_ms: (self.clock_t.max(0.0) * 1000.0) as u32,
-            lat_int: (lat * 1e7).round() as i32,
-            lon_int: (lon * 1e7).round() as i32,
-            alt: self.s.mission.altitude_m as f32,
-            vx: en[1] as f32,
-            vy: en[0] as f32,
-            type_mask: PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AX_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AY_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AZ_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE
-                | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE,
-            target_system: v.system_id,
-            target_component: v.component_id,
-            coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
-            ..Default::default()
-        });
+        let msg = if self.home_at_seq0(i) {
+            // ArduPilot: a position target with the velocity to reach it in D_t.
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
+                time_boot_ms: (self.clock_t.max(0.0) * 1000.0) as u32,
+                lat_int: (lat * 1e7).round() as i32,
+                lon_int: (lon * 1e7).round() as i32,
+                alt: self.s.mission.altitude_m as f32,
+                vx: en[1] as f32,
+                vy: en[0] as f32,
+                type_mask: PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AX_IGNORE
+                    | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AY_IGNORE
+                    | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                    | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE
+                    | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE,
+                target_system: v.system_id,
+                target_component: v.component_id,
+                coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                ..Default::default()
+            })
+        } else {
+            // PX4: MAV_CMD_DO_REPOSITION, param1 = ground speed (m/s), param2 = 1
+            // (MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), NaN yaw (unchanged).
+            MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+                param1: en[0].hypot(en[1]) as f32,
+                param2: 1.0,
+                param3: 0.0,
+                param4: f32::NAN,
+                x: (lat * 1e7).round() as i32,
+                y: (lon * 1e7).round() as i32,
+                z: self.s.mission.altitude_m as f32,
+                command: MavCmd::MAV_CMD_DO_REPOSITION,
+                target_system: v.system_id,
+                target_component: v.component_id,
+                frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                current: 0,
+                autocontinue: 0,
+            })
+        };
         self.send.push((i, msg));
         let now = self.now_ms;
         self.decision(json!({"guided": {"uav": i, "plan": plan.k, "result": "sent; guided targets are not acknowledged", "wall_ms": now}}));

@@ -270,7 +270,7 @@ pub fn fly_sim(
                         );
                     }
                     if let Some((p, v)) = guided_target(&msg, vcfg.system_id, &frame) {
-                        let _ = uavs[i].follow(t, &[p], &[v]);
+                        let _ = uavs[i].go_to(t, p, v);
                     }
                 }
                 let vcfg = &live.vehicles[i];
@@ -336,7 +336,8 @@ fn send(
 }
 
 /// A guided target for system `me`: ArduPilot's `SET_POSITION_TARGET_GLOBAL_INT`
-/// (speed from `vx, vy` when given) or a `MISSION_ITEM_INT` with `current = 2`.
+/// (speed from `vx, vy` when given), PX4's `MAV_CMD_DO_REPOSITION` (speed in param1)
+/// or a `MISSION_ITEM_INT` with `current = 2`.
 fn guided_target(
     msg: &MavMessage,
     me: u8,
@@ -354,6 +355,17 @@ fn guided_target(
                 frame.to_local(p.lat_int as f64 * 1e-7, p.lon_int as f64 * 1e-7),
                 v,
             ))
+        }
+        MavMessage::COMMAND_INT(c)
+            if c.target_system == me && c.command == MavCmd::MAV_CMD_DO_REPOSITION =>
+        {
+            let v = c.param1 as f64;
+            let v = if v > 0.0 {
+                v
+            } else {
+                super::vehicle::DEFAULT_SPEED_M_S
+            };
+            Some((frame.to_local(c.x as f64 * 1e-7, c.y as f64 * 1e-7), v))
         }
         MavMessage::MISSION_ITEM_INT(it) if it.target_system == me && it.current == 2 => Some((
             frame.to_local(it.x as f64 * 1e-7, it.y as f64 * 1e-7),

@@ -16,6 +16,9 @@ use crate::vehicle::{
 
 /// Shortest time between two waypoints, s (guards against a zero speed).
 const MIN_LEG_S: f64 = 0.2;
+/// Duration of a leg that stays put (a waypoint repeated), s: a guided target is
+/// repeated so that the reference comes to rest there instead of running on.
+const HOLD_LEG_S: f64 = 3.0;
 /// Speed when a mission gives none, m s⁻¹.
 pub const DEFAULT_SPEED_M_S: f64 = 10.0;
 
@@ -58,6 +61,11 @@ impl SimVehicle {
         self.state = next;
     }
 
+    /// Fly to a guided target at `speed` (m s⁻¹) and stay there.
+    pub fn go_to(&mut self, t: f64, target: [f64; 2], speed: f64) -> Result<(), String> {
+        self.follow(t, &[target, target], &[speed, speed])
+    }
+
     /// Fly through `points` (local m) at `speeds` (m s⁻¹), from `t`.
     pub fn follow(&mut self, t: f64, points: &[[f64; 2]], speeds: &[f64]) -> Result<(), String> {
         let mut prev = self.reference.eval(t).q;
@@ -70,7 +78,11 @@ impl SimVehicle {
             } else {
                 DEFAULT_SPEED_M_S
             };
-            tau += (d / v).max(MIN_LEG_S);
+            tau += if d < 1e-6 {
+                HOLD_LEG_S
+            } else {
+                (d / v).max(MIN_LEG_S)
+            };
             wps.push(Waypoint { t: tau, q: *p });
             prev = *p;
         }
