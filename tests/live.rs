@@ -132,10 +132,12 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
     let (session, sim) = fly(&s, opts, &out);
     assert!(session.finished, "live reached t_end");
     assert!((session.k_obs_t() - 300.0).abs() < 1e-9);
-    // Both UAVs took (nearly) every plan: 61 replans at D_t = 5 s over [0, 300] s.
+    // Both UAVs took most plans: 61 replans at D_t = 5 s over [0, 300] s, 0.5 s of wall
+    // time apart at 10×; on a loaded machine an upload still under way when the next
+    // plan is ready is superseded (seen: 0 to 16 of 122), never failed.
     eprintln!("missions accepted {:?}", sim.missions_accepted);
     for (i, m) in sim.missions_accepted.iter().enumerate() {
-        assert!(*m >= 50, "UAV {i} accepted only {m} missions");
+        assert!(*m >= 40, "UAV {i} accepted only {m} missions");
     }
     assert_eq!(
         session.counters.get("uploads_failed"),
