@@ -32,6 +32,7 @@ pub mod estimation;
 pub mod geo;
 pub mod grid;
 pub mod io;
+pub mod live;
 pub mod planning;
 pub mod process;
 pub mod report;

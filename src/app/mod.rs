@@ -9,6 +9,7 @@ mod export;
 mod fields;
 mod geo_example;
 mod large_area;
+mod live;
 mod simulate;
 mod sweep;
 mod sweep_csv;
@@ -26,7 +27,9 @@ pub use compare::{
     write_outputs, StrategyRun, SummaryDoc, FRAME,
 };
 pub use error::AppError;
-pub use estimates::{run_geo, run_geo_report, write_estimates, EstimateRecorder};
+pub use estimates::{
+    run_geo, run_geo_report, write_estimates, write_estimates_created, EstimateRecorder,
+};
 pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
 pub use fields::{
     AreasDoc, FieldFrame, FieldLog, FieldsDoc, GeoDoc, GridDoc, StepSeries, Units, FIELDS_FORMAT,
@@ -39,6 +42,7 @@ pub use large_area::{
     generate_large_area, large_area_ais, EddyTideFlow, LARGE_AREA_MMSI, LARGE_AREA_ORIGIN,
     LARGE_AREA_SHIPS, LARGE_AREA_START, LARGE_AREA_TOML,
 };
+pub use live::{fly_sim_options, live, median_worst, replay, session_report};
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
 pub use sweep_csv::runs_csv;

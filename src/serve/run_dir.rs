@@ -245,7 +245,14 @@ fn read_series(path: &Path) -> Result<Series, String> {
             s.theta_hat[k].push(num(c)?);
         }
         for (k, p) in s.positions.iter_mut().enumerate() {
-            p.push([num(xs[k])?, num(ys[k])?]);
+            // `live` leaves a UAV's cells empty while its position is unknown (before
+            // its first fix); it is drawn where it is first or last known.
+            let blank = |c: usize| rec.get(c).is_some_and(|v| v.trim().is_empty());
+            if blank(xs[k]) && blank(ys[k]) {
+                p.push([f64::NAN; 2]);
+            } else {
+                p.push([num(xs[k])?, num(ys[k])?]);
+            }
         }
         s.theta_error_norm.push(opt(ce));
         s.c_error_norm.push(opt(cc));
@@ -254,13 +261,32 @@ fn read_series(path: &Path) -> Result<Series, String> {
             .push(cs.and_then(|c| rec.get(c)).unwrap_or("").to_string());
         s.plan_seconds.push(opt(cp));
     }
+    for p in &mut s.positions {
+        fill_unknown(p);
+    }
     Ok(s)
 }
 
+/// Unknown positions (NaN) take the last known one, or the first known before it;
+/// a UAV never heard from stays NaN (`null` in the JSON; the page draws no marker).
+fn fill_unknown(p: &mut [[f64; 2]]) {
+    let mut last = p.iter().find(|q| q[0].is_finite()).copied();
+    for q in p.iter_mut() {
+        if q[0].is_finite() {
+            last = Some(*q);
+        } else if let Some(l) = last {
+            *q = l;
+        }
+    }
+}
+
 fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
-    let areas = read_plans(path).map_err(|e| e.to_string())?;
     let table = read_table(path, true).map_err(|e| e.to_string())?;
     let col = |n: &str| table.headers.iter().position(|h| h == n);
+    if let (Some(cu), Some(ca)) = (col("uav"), col("areas")) {
+        return read_live_plan_rows(&table, path, cu, ca);
+    }
+    let areas = read_plans(path).map_err(|e| e.to_string())?;
     let (cs, cc, cp) = (col("status"), col("cost_seconds"), col("plan_seconds"));
     Ok(table
         .rows
@@ -280,6 +306,58 @@ fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
             }
         })
         .collect())
+}
+
+/// `live`'s `plans.csv`: one row per plan and UAV (`t,uav,status,source,areas`, UAV
+/// 1-based, areas `m:n` separated by spaces), grouped into one [`PlanRow`] per time.
+fn read_live_plan_rows(
+    table: &crate::io::csv_table::Table,
+    path: &Path,
+    cu: usize,
+    ca: usize,
+) -> Result<Vec<PlanRow>, String> {
+    let ct = table
+        .headers
+        .iter()
+        .position(|h| h == "t")
+        .ok_or_else(|| format!("{}: no column `t`", path.display()))?;
+    let cs = table.headers.iter().position(|h| h == "status");
+    let mut out: Vec<PlanRow> = Vec::new();
+    for (line, rec) in &table.rows {
+        let err = |c: usize, why: String| table.error(*line, Some(c), why).to_string();
+        let field = |c: usize| rec.get(c).unwrap_or("");
+        let t: f64 = field(ct)
+            .parse()
+            .ok()
+            .filter(|t: &f64| t.is_finite())
+            .ok_or_else(|| err(ct, format!("`{}` is not a time", field(ct))))?;
+        let uav: usize = field(cu)
+            .parse()
+            .ok()
+            .filter(|u| *u >= 1)
+            .ok_or_else(|| err(cu, format!("`{}` is not a UAV number (1, 2, …)", field(cu))))?;
+        let areas = field(ca)
+            .split_whitespace()
+            .map(|a| {
+                a.split_once(':')
+                    .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
+                    .ok_or_else(|| err(ca, format!("`{a}` is not an area m:n")))
+            })
+            .collect::<Result<Vec<(usize, usize)>, String>>()?;
+        if out.last().is_none_or(|r| r.t != t) {
+            out.push(PlanRow {
+                t,
+                status: cs.map(|c| field(c).to_string()).unwrap_or_default(),
+                ..PlanRow::default()
+            });
+        }
+        let row = out.last_mut().expect("pushed above");
+        if row.areas.len() < uav {
+            row.areas.resize(uav, Vec::new());
+        }
+        row.areas[uav - 1] = areas;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -318,5 +396,33 @@ mod tests {
         std::fs::write(&p, "t,x_1,y_1\n0,2,abc\n").unwrap();
         let e = read_series(&p).unwrap_err();
         assert!(e.contains("line 2, column `y_1`"), "{e}");
+    }
+
+    #[test]
+    fn live_plans_group_by_time_and_live_positions_may_be_blank() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join(PLANS);
+        std::fs::write(
+            &p,
+            "t,uav,status,source,areas\n0,1,optimal,new,1:1 2:1\n0,2,optimal,new,5:5\n5,2,optimal,kept,4:5\n",
+        )
+        .unwrap();
+        let rows = read_plan_rows(&p).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].areas, vec![vec![(1, 1), (2, 1)], vec![(5, 5)]]);
+        assert_eq!(rows[1].t, 5.0);
+        assert_eq!(rows[1].areas, vec![vec![], vec![(4, 5)]]);
+        std::fs::write(&p, "t,uav,status,source,areas\n0,0,optimal,new,1:1\n").unwrap();
+        let e = read_plan_rows(&p).unwrap_err();
+        assert!(e.contains("column `uav`"), "{e}");
+
+        let ts = d.path().join(TIMESERIES);
+        std::fs::write(
+            &ts,
+            "t,theta_hat_1,x_1,y_1,lost_1\n0,0,,,0\n1,0,5,6,0\n2,0,,,1\n",
+        )
+        .unwrap();
+        let s = read_series(&ts).unwrap();
+        assert_eq!(s.positions, [[[5.0, 6.0], [5.0, 6.0], [5.0, 6.0]]]);
     }
 }

@@ -19,6 +19,7 @@ use rand_distr::StandardNormal;
 use super::observe::Observe;
 use super::record::{RunInfo, RunSummary, Snapshot, StepRecord};
 use super::strategy::{Motion, PlanContext, Strategy, StrategyError};
+use super::theta_info::{add_theta_information, cpsi_gram, theta_std_of, trapezoid};
 use crate::estimation::{AdaptiveObserver, ObserverError};
 use crate::planning::PlanStatus;
 use crate::process::{integrate, ProcessStepper};
@@ -468,41 +469,6 @@ pub fn run(
     Ok(summary)
 }
 
-/// `(CΨ)ᵀ(CΨ)` (`N_θ × N_θ`) over the non-empty rows of `cm`.
-fn cpsi_gram(cm: &MeasurementMatrix, psi: &Mat<f64>) -> Mat<f64> {
-    let p = psi.ncols();
-    let mut g = Mat::zeros(p, p);
-    for r in cm.rows.iter().filter(|r| r.len > 0) {
-        let v: Vec<f64> = (0..p)
-            .map(|c| r.iter().map(|(j, w)| w * psi[(j, c)]).sum())
-            .collect();
-        for a in 0..p {
-            for b in 0..p {
-                g[(a, b)] += v[a] * v[b];
-            }
-        }
-    }
-    g
-}
-
-/// `G_past = ∫_{t₀}^{t} (CΨ)ᵀ(CΨ) dτ` by the trapezoid rule on the samples at or after
-/// `t₀` (the weights of the Gramian's past part, `costmap::gramian`).
-fn trapezoid(hist: &VecDeque<(f64, Mat<f64>)>, t0: f64, p: usize) -> Mat<f64> {
-    let used: Vec<&(f64, Mat<f64>)> = hist.iter().filter(|(tp, _)| *tp >= t0 - 1e-9).collect();
-    let mut g = Mat::zeros(p, p);
-    for (i, (_, m)) in used.iter().enumerate() {
-        let lo = used[i.saturating_sub(1)].0;
-        let hi = used[(i + 1).min(used.len() - 1)].0;
-        let w = 0.5 * (hi - lo);
-        for a in 0..p {
-            for b in 0..p {
-                g[(a, b)] += w * m[(a, b)];
-            }
-        }
-    }
-    g
-}
-
 /// `χ₃` at state `i` (27): `z_i − ẑ_i` with `z = c − Ψ θ` for the true `θ`.
 fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
     let psi_theta: f64 = theta
@@ -511,78 +477,4 @@ fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
         .map(|(j, th)| obs.psi[(i, j)] * th)
         .sum();
     c[i] - psi_theta - obs.z_hat[i]
-}
-
-/// `info += w (CΨ)ᵀ(CΨ)`, one row of `CΨ` at a time (zero rows skipped).
-fn add_theta_information(
-    info: &mut Mat<f64>,
-    cm: &MeasurementMatrix,
-    psi: &Mat<f64>,
-    w: f64,
-    row: &mut [f64],
-) {
-    for r in cm.rows.iter().filter(|r| r.len > 0) {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = r.iter().map(|(i, wi)| wi * psi[(i, j)]).sum();
-        }
-        for a in 0..row.len() {
-            for b in 0..row.len() {
-                info[(a, b)] += w * row[a] * row[b];
-            }
-        }
-    }
-}
-
-/// `sqrt(diag info⁻¹)`; NaN where the information is not positive definite.
-fn theta_std_of(info: &Mat<f64>) -> Vec<f64> {
-    match info.llt(faer::Side::Lower) {
-        Ok(llt) => {
-            use faer::linalg::solvers::DenseSolveCore;
-            let inv = llt.inverse();
-            (0..info.nrows()).map(|i| inv[(i, i)].sqrt()).collect()
-        }
-        Err(_) => vec![f64::NAN; info.nrows()],
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::sensing::SensorRow;
-
-    #[test]
-    fn theta_information_is_the_sum_of_row_outer_products() {
-        // One sensor row with weights ½, ½ on states 0 and 1; Ψ rows (1, 0) and (3, 4):
-        // (CΨ) = (2, 2), info = I/σ² + w (2, 2)ᵀ(2, 2).
-        let cm = MeasurementMatrix {
-            ncols: 2,
-            rows: vec![SensorRow {
-                len: 2,
-                entries: [(0, 0.5), (1, 0.5), (0, 0.0), (0, 0.0)],
-            }],
-        };
-        let mut psi = Mat::<f64>::zeros(2, 2);
-        psi[(0, 0)] = 1.0;
-        psi[(1, 0)] = 3.0;
-        psi[(1, 1)] = 4.0;
-        let (prior, w) = (4.0, 0.1);
-        let mut info = Mat::<f64>::zeros(2, 2);
-        info[(0, 0)] = 1.0 / prior;
-        info[(1, 1)] = 1.0 / prior;
-        add_theta_information(&mut info, &cm, &psi, w, &mut [0.0; 2]);
-        let (a, b) = (0.25 + 0.4, 0.4);
-        assert!((info[(0, 0)] - a).abs() < 1e-15 && (info[(0, 1)] - b).abs() < 1e-15);
-        // [[a, b], [b, a]]⁻¹ has diagonal a / (a² − b²).
-        let sd = theta_std_of(&info);
-        let want = (a / (a * a - b * b)).sqrt();
-        for s in sd {
-            assert!((s - want).abs() < 1e-12, "{s} vs {want}");
-        }
-        // Without the prior the information of one row is singular: σ undefined (NaN)
-        // or, if round-off leaves a tiny positive pivot, unbounded.
-        let mut bare = Mat::<f64>::zeros(2, 2);
-        add_theta_information(&mut bare, &cm, &psi, w, &mut [0.0; 2]);
-        let sd = theta_std_of(&bare);
-        assert!(sd.iter().all(|s| s.is_nan() || *s > 1e6), "{sd:?}");
-    }
 }

@@ -5,8 +5,9 @@ mod observe;
 mod record;
 pub mod strategies;
 mod strategy;
+pub(crate) mod theta_info;
 
-pub use closed_loop::{run, RunOptions, SimulationError};
+pub use closed_loop::{run, RunOptions, SimulationError, DENSE_PRIOR_MAX_STATES};
 pub use observe::{Observe, ProgressObserver};
 pub use record::{RunInfo, RunSummary, Snapshot, StepRecord};
 pub use strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};

@@ -126,6 +126,7 @@ function drawOverlay() {
     cs.forEach((c, k) => el("rect", { x: g.X(c[0]) - r, y: g.Y(c[1]) - r, width: 2 * r, height: 2 * r, fill: "none", stroke: col, "stroke-width": 2.5, opacity: 1 - 0.07 * k }, pg));
   });
   st.uavs.forEach((u, i) => {
+    if (u.position[0] === null) return; // a live UAV not heard from yet
     const col = COLORS[i % COLORS.length];
     const keep = $("trail").value, ts = times();
     const trail = keep === "all" ? u.trail : u.trail.filter((_, j) => ts[j] >= st.t - +keep - 1e-9);
