@@ -32,8 +32,12 @@ fn scenario(extra: &str) -> Scenario {
     Scenario::from_toml_str(&text, "live test scenario").expect("valid scenario")
 }
 
-/// Run live (this thread) against fly-sim (another thread).
+/// Run live (this thread) against fly-sim (another thread). One pair at a time: both
+/// run against the wall clock at 10×, and seven pairs sharing two cores starve each
+/// other's planners (a guided target then reaches its UAV seconds late in vehicle time).
 fn fly(s: &Scenario, opts: FlySimOptions, out: &Path) -> (Session, FlySimReport) {
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let stop = AtomicBool::new(false);
     std::thread::scope(|sc| {
         let live = sc.spawn(|| run_live(s, out, &LiveOptions::default(), &AtomicBool::new(false)));
