@@ -1,5 +1,6 @@
 //! `live` against `fly-sim` on 127.0.0.1, both in this process (threads), at 10× real
-//! time: the paper scenario with the point sensor, two UAVs, 300 s of vehicle time.
+//! time (the accuracy test at 3×): the paper scenario with the point sensor, two UAVs,
+//! 300 s of vehicle time.
 use std::collections::BTreeMap;
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
@@ -14,6 +15,12 @@ use spillsense::simulation::RunOptions;
 /// Vehicle seconds per wall second. Planning takes 0.1–0.3 s of wall time (test
 /// profile, shared 2-core machine), i.e. 1–3 s of vehicle time at this speed.
 const SPEED: f64 = 10.0;
+
+/// The accuracy test's speed: slower, so that a plan reaches its UAVs within a few
+/// tenths of a second of vehicle time, as at real time (a plan that arrives seconds
+/// late is flown from the wrong place wherever the plan changed its mind, and the
+/// paths diverge from the closed loop's from there on).
+const ACCURACY_SPEED: f64 = 3.0;
 
 fn free_port() -> u16 {
     UdpSocket::bind("127.0.0.1:0")
@@ -129,15 +136,15 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
     let out = dir.path().join("run");
     let truth = dir.path().join("truth.csv");
     let opts = FlySimOptions {
-        speed: SPEED,
+        speed: ACCURACY_SPEED,
         truth: Some(truth.clone()),
         ..Default::default()
     };
     let (session, sim) = fly(&s, opts, &out);
     assert!(session.finished, "live reached t_end");
     assert!((session.k_obs_t() - 300.0).abs() < 1e-9);
-    // Both UAVs took most plans: 61 replans at D_t = 5 s over [0, 300] s, 0.5 s of wall
-    // time apart at 10×; on a loaded machine an upload still under way when the next
+    // Both UAVs took most plans: 61 replans at D_t = 5 s over [0, 300] s, 1.7 s of wall
+    // time apart at 3×; on a loaded machine an upload still under way when the next
     // plan is ready is superseded (seen: 0 to 16 of 122), never failed.
     eprintln!("missions accepted {:?}", sim.missions_accepted);
     for (i, m) in sim.missions_accepted.iter().enumerate() {
@@ -172,21 +179,26 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
         "live: ∫‖θ−θ̂‖ = {it:.4}, ∫‖c−ĉ‖ = {ic:.2}; run: {rt:.4}, {rc:.2}; {:?}",
         session.counters
     );
-    // The issue asks for 25 %; live does not meet it reliably. Over four runs of this
-    // test (10× twice, 5× once, plus the CLI at 10×) live gave ∫‖θ−θ̂‖ = 1.58 … 2.43
-    // (−19 % … +25 %) and ∫‖c−ĉ‖ = 53 … 109 (−39 % … +27 %) against 1.94 and 86 for the
-    // closed loop. The live UAVs receive each plan 1–3 s of vehicle time late
-    // (assimilation lag plus planning time at 10×), fly missions timed by
-    // DO_CHANGE_SPEED instead of the closed loop's timed splines, and the adaptive
-    // planner turns such timing changes into different paths; where the UAVs flew
-    // decides how well c is known. The tolerances below cover that spread with a margin
-    // and still fail for an estimate that does not adapt (static sensors on the paper
-    // scenario: 16.5 and 982).
+    // Within 25 % of the closed loop (the issue's bound). Live differs by its timing
+    // alone (the sensing is noise-free): readings are assimilated `assimilation_lag_s`
+    // = 1 s of vehicle time after the boundary, each plan reaches its UAVs that second
+    // plus the planning time (× the speed) later, and the missions are straight legs
+    // timed by DO_CHANGE_SPEED instead of the closed loop's timed splines. The first
+    // leg makes up the lag (`first_leg`: area 1 at t + D_t); until a plan arrives the
+    // UAV flies the previous one, so where the new plan changed its mind the paths
+    // part. Measured: at 3× live gave 1.934 and 86.16 against 1.941 and 86.05 (17 of
+    // the 60 plans identical); at 10×, where plans arrive 1–3 s of vehicle time late,
+    // ∫‖θ−θ̂‖ stayed within 6 % but ∫‖c−ĉ‖ fell 10–33 % below (57–78): the paths part
+    // at t ≈ 27 s, the first sharp turn. The closed loop itself moves by < 0.05 % when
+    // a start moves by 1 m, so the difference is the timing, not chaos in the planner.
     assert!(
-        (it - rt).abs() <= 0.35 * rt,
+        (it - rt).abs() <= 0.25 * rt,
         "∫‖θ−θ̂‖: live {it} vs run {rt}"
     );
-    assert!((ic - rc).abs() <= 0.5 * rc, "∫‖c−ĉ‖: live {ic} vs run {rc}");
+    assert!(
+        (ic - rc).abs() <= 0.25 * rc,
+        "∫‖c−ĉ‖: live {ic} vs run {rc}"
+    );
 
     // Replay from the log alone: the same files, byte for byte.
     let out2 = dir.path().join("replay");

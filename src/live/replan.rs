@@ -284,7 +284,10 @@ impl Session {
         if self.home_at_seq0(i) {
             items.push(item(MavCmd::MAV_CMD_NAV_WAYPOINT, q, 0.0));
         }
-        let mut prev = q;
+        // The first leg starts where the UAV is now (the session clock, `assimilation_lag_s`
+        // after the boundary) and keeps the plan's time: area 1 at `t + D_t`, as the
+        // closed loop's reference reaches it.
+        let (mut prev, mut leg_t) = self.first_leg(i, t, q);
         let mut waypoints = Vec::new();
         for (k, a) in plan.iter().enumerate() {
             let c = [self.d_xy() * a.0 as f64, self.d_xy() * a.1 as f64];
@@ -292,8 +295,9 @@ impl Session {
             items.push(item(
                 MavCmd::MAV_CMD_DO_CHANGE_SPEED,
                 c,
-                (dist / d_t) as f32,
+                (dist / leg_t) as f32,
             ));
+            leg_t = d_t;
             items.push(item(MavCmd::MAV_CMD_NAV_WAYPOINT, c, 0.0));
             waypoints.push((t + d_t * (k + 1) as f64, c));
             prev = c;
@@ -305,6 +309,17 @@ impl Session {
             waypoints,
             items,
         }
+    }
+
+    /// Where UAV `i` is when plan `t`'s first leg starts, and the time left to reach
+    /// area 1 at `t + D_t`: the session clock `T` (the latest vehicle time heard) is
+    /// `assimilation_lag_s` or more past `t`, and the UAV has flown on meanwhile. The
+    /// leg keeps at least `D_t / 4` (a clock far ahead of `t` must not ask for a sprint).
+    fn first_leg(&self, i: usize, t: f64, q_at_t: [f64; 2]) -> ([f64; 2], f64) {
+        let d_t = self.s.costmap.dt_plan;
+        let now = self.clock_t.clamp(t, t + 0.75 * d_t);
+        let q = self.vehicles[i].position_at(now).unwrap_or(q_at_t);
+        (q, t + d_t - now)
     }
 
     /// Start (or replace) the upload of `plan` to UAV `i`.
@@ -327,7 +342,7 @@ impl Session {
         self.upload_step(i, step);
     }
 
-    /// Guided: the next area with the speed to reach it in `D_t`, as ArduPilot's
+    /// Guided: the next area with the speed to reach it at `t + D_t`, as ArduPilot's
     /// `SET_POSITION_TARGET_GLOBAL_INT` or PX4's `MAV_CMD_DO_REPOSITION` (`COMMAND_INT`).
     /// Delivery is not confirmed (the log says so; PX4's `COMMAND_ACK` is not awaited).
     fn guided(&mut self, i: usize, plan: SentPlan) {
@@ -336,11 +351,13 @@ impl Session {
         };
         let v = &self.live.vehicles[i];
         let (lat, lon) = self.frame.to_geodetic(c);
-        let q = self.vehicles[i].position_at(plan.t).unwrap_or(c);
-        let d_t = self.s.costmap.dt_plan;
-        let en =
-            self.frame
-                .velocity_to_east_north(lat, lon, [(c[0] - q[0]) / d_t, (c[1] - q[1]) / d_t]);
+        let q_at_t = self.vehicles[i].position_at(plan.t).unwrap_or(c);
+        let (q, leg_t) = self.first_leg(i, plan.t, q_at_t);
+        let en = self.frame.velocity_to_east_north(
+            lat,
+            lon,
+            [(c[0] - q[0]) / leg_t, (c[1] - q[1]) / leg_t],
+        );
         let msg = if self.home_at_seq0(i) {
             // ArduPilot: a position target with the velocity to reach it in D_t.
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(SET_POSITION_TARGET_GLOBAL_INT_DATA {
