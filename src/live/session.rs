@@ -40,9 +40,9 @@ use crate::planning::{PlannerSettings, RecedingPlanner};
 use crate::process::{Operators, ProcessModel};
 use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
+use crate::simulation::gramian_prior;
 use crate::simulation::strategies::GramianCost;
 use crate::simulation::theta_info::{add_theta_information, cpsi_gram};
-use crate::simulation::DENSE_PRIOR_MAX_STATES;
 
 /// The session: registry, observer, planner and the outputs in memory.
 pub struct Session {
@@ -462,16 +462,9 @@ impl Session {
                 }
             }
             if k % self.tick_every == 0 {
-                let n = self.obs.n();
-                let dense =
-                    if self.s.costmap.uses_filter(n) {
-                        None // the filter engine reads P₃(t) itself
-                    } else {
-                        self.obs.p3.dense().cloned().or_else(|| {
-                            (n <= DENSE_PRIOR_MAX_STATES).then(|| self.obs.p3.to_dense())
-                        })
-                    };
-                self.p3_hist.push_back((t, dense));
+                let uses_filter = self.s.costmap.uses_filter(self.obs.n());
+                self.p3_hist
+                    .push_back((t, gramian_prior(&*self.obs.p3, uses_filter)));
                 let t0 = (t - self.s.costmap.t_past).max(0.0);
                 while self.p3_hist.len() > 1 && self.p3_hist[1].0 <= t0 + 1e-9 {
                     self.p3_hist.pop_front();

@@ -20,7 +20,7 @@ use super::observe::Observe;
 use super::record::{RunInfo, RunSummary, Snapshot, StepRecord};
 use super::strategy::{Motion, PlanContext, Strategy, StrategyError};
 use super::theta_info::{add_theta_information, cpsi_gram, theta_std_of, trapezoid};
-use crate::estimation::{AdaptiveObserver, ObserverError};
+use crate::estimation::{AdaptiveObserver, Covariance, ObserverError};
 use crate::planning::PlanStatus;
 use crate::process::{integrate, ProcessStepper};
 use crate::scenario::Scenario;
@@ -309,15 +309,7 @@ pub fn run(
             }
         }
         if k % tick_every == 0 {
-            let dense = if cm_set.uses_filter(n) {
-                None // the filter engine reads P₃(t) itself
-            } else {
-                obs.p3
-                    .dense()
-                    .cloned()
-                    .or_else(|| (n <= DENSE_PRIOR_MAX_STATES).then(|| obs.p3.to_dense()))
-            };
-            p3_hist.push_back((t, dense));
+            p3_hist.push_back((t, gramian_prior(&*obs.p3, cm_set.uses_filter(n))));
             let t0 = (t - cm_set.t_past).max(0.0);
             while p3_hist.len() > 1 && p3_hist[1].0 <= t0 + 1e-9 {
                 p3_hist.pop_front();
@@ -477,4 +469,16 @@ fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
         .map(|(j, th)| obs.psi[(i, j)] * th)
         .sum();
     c[i] - psi_theta - obs.z_hat[i]
+}
+
+/// `P₃` as the Gramian cost map's prior wants it (`PlanContext::prior_p3`): the dense
+/// matrix, or a localized one expanded up to [`DENSE_PRIOR_MAX_STATES`] states (above
+/// that the map uses `P₃(0)`); nothing for the filter engine, which reads `P₃(t)` itself.
+pub(crate) fn gramian_prior(p3: &dyn Covariance, uses_filter: bool) -> Option<Mat<f64>> {
+    if uses_filter {
+        return None;
+    }
+    p3.dense()
+        .cloned()
+        .or_else(|| (p3.n() <= DENSE_PRIOR_MAX_STATES).then(|| p3.to_dense()))
 }
