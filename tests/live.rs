@@ -200,9 +200,13 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
         "∫‖c−ĉ‖: live {ic} vs run {rc}"
     );
 
-    // Replay from the log alone: the same files, byte for byte.
-    let out2 = dir.path().join("replay");
-    let r = spillsense::live::replay(&out.join("log.jsonl"), &out2).expect("replay");
+    assert_replays_bit_identically(&out, &dir.path().join("replay"));
+}
+
+/// Replay from the log alone (`out/log.jsonl` into `out2`): the same files, byte for
+/// byte, and no re-computed plan that differs from the recorded one.
+fn assert_replays_bit_identically(out: &Path, out2: &Path) {
+    let r = spillsense::live::replay(&out.join("log.jsonl"), out2).expect("replay");
     assert!(r.diverged.is_empty(), "replans {:?} differed", r.diverged);
     for sub in [PathBuf::new(), PathBuf::from("live")] {
         let a = files_under(&out.join(&sub));
@@ -324,6 +328,8 @@ fn faults_dropped_packets_nacked_upload_and_a_silent_uav() {
         "dropped {dropped}, missing {}",
         c.get("missing_readings")
     );
+    // The log of the faulty run replays to the same files too.
+    assert_replays_bit_identically(&out, &dir.path().join("replay"));
 }
 
 /// Bad input, kind by kind, straight into a session (no sockets): each is counted under
