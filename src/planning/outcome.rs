@@ -69,6 +69,8 @@ pub enum PlanSource {
 pub struct SearchStats {
     /// Lagrangian bound at the root on the normalised map.
     pub root_bound: Option<f64>,
+    /// The best plan's objective after the root (before branch and bound), same map.
+    pub root_upper: Option<f64>,
     /// Subgradient steps at the root.
     pub iterations: usize,
     /// Branch-and-bound nodes created (0 when the root closed the gap).

@@ -30,6 +30,10 @@ pub(crate) struct Dual {
     pub lambda_sum: f64,
     pub bound: f64,
     pub iterations: usize,
+    /// `λ*` (`λ[k·W + w]`) and the step factor `μ` reached: where a further ascent
+    /// starts ([`ascend_from`]).
+    pub lambda: Vec<f64>,
+    pub mu: f64,
 }
 
 /// `U + π(λ)` into `c`, on the layout of [`Fleet::cost`]; `λ[k·W + w]` for steps
@@ -68,9 +72,26 @@ pub(crate) fn ascend(
     deadline: Instant,
     tol: impl Fn(f64) -> f64,
 ) -> Dual {
-    let n = fleet.uavs();
     let n_w = fleet.windows.as_ref().map_or(0, |w| w.count);
-    let mut lambda = vec![0.0; (fleet.horizon + 1) * n_w];
+    let start = (vec![0.0; (fleet.horizon + 1) * n_w], 2.0);
+    ascend_from(fleet, masks, dps, incumbent, start, max_iter, deadline, tol)
+}
+
+/// [`ascend`] from multipliers `λ₀` and step factor `μ₀` (a previous ascent's
+/// `λ*` and `μ`, continued once a better incumbent sharpens the Polyak target).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn ascend_from(
+    fleet: &Fleet,
+    masks: &mut [Mask],
+    dps: &mut [PathDp],
+    incumbent: &mut Option<Vec<Path>>,
+    (lambda0, mu0): (Vec<f64>, f64),
+    max_iter: usize,
+    deadline: Instant,
+    tol: impl Fn(f64) -> f64,
+) -> Dual {
+    let n = fleet.uavs();
+    let mut lambda = lambda0;
     let order: Vec<usize> = (0..n).collect();
     let reverse: Vec<usize> = (0..n).rev().collect();
     let mut priced = fleet.cost.clone();
@@ -79,8 +100,10 @@ pub(crate) fn ascend(
         lambda_sum: 0.0,
         bound: f64::NEG_INFINITY,
         iterations: 0,
+        lambda: lambda.clone(),
+        mu: mu0,
     };
-    let mut mu = 2.0;
+    let mut mu = mu0;
     let mut stall = 0;
     let mut usage = vec![0u32; lambda.len()];
     for it in 0..max_iter.max(1) {
@@ -105,6 +128,7 @@ pub(crate) fn ascend(
             best.bound = l;
             best.priced.copy_from_slice(&priced);
             best.lambda_sum = lambda_sum;
+            best.lambda.copy_from_slice(&lambda);
             stall = 0;
         } else {
             stall += 1;
@@ -114,6 +138,7 @@ pub(crate) fn ascend(
             }
         }
         best.iterations = it + 1;
+        best.mu = mu;
         // The relaxed paths are a plan when no window is shared.
         let refs: Vec<&[u32]> = paths.iter().map(|p| p.areas.as_slice()).collect();
         if fleet.first_conflict(&refs).is_none() {

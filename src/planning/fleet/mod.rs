@@ -14,7 +14,9 @@
 //! The planner
 //! 1. prices the window rows by Lagrangian relaxation ([`dual`]): a lower bound
 //!    `L(λ) ≤ J*` from `N` independent dynamic programmes per subgradient step, and
-//!    plans from prioritised planning on the priced costs (an upper bound);
+//!    plans from prioritised planning on the priced costs (an upper bound). While the
+//!    gap is open, the plan is polished ([`heuristic`]: more orders, pair
+//!    re-insertion) and the ascent continues from `λ*` towards the better plan;
 //! 2. closes the remaining gap by branch and bound on conflicts with disjoint
 //!    splitting ([`search`]), each node bounded by its relaxation on the true and on
 //!    the priced costs.
@@ -25,6 +27,7 @@
 //! the search first, `Infeasible` when the search proves that no plan exists, and
 //! `TimedOut` when the budget ran out before any plan was found.
 mod dual;
+mod heuristic;
 mod paths;
 mod problem;
 mod search;
@@ -32,7 +35,7 @@ mod windows;
 
 use std::time::{Duration, Instant};
 
-use self::dual::{ascend, keep_best};
+use self::dual::{ascend, ascend_from, keep_best};
 use self::paths::{Path, PathDp};
 use self::problem::{Fleet, Mask};
 use self::search::{branch_and_bound, Budget};
@@ -44,12 +47,20 @@ use super::settings::{Backend, PlannerSettings};
 use super::Planner;
 use crate::costmap::Area;
 
-/// Subgradient steps at the root, at most. 60 plain steps bring the bound within
-/// 0–1.6 % of the optimum on recorded three-UAV maps (issue #14); with eight UAVs
-/// on 9×9 the bound still rose by 0.5 % between 60 and 400 steps, and the repairs
-/// on the way found better plans, so the root may take up to 150 (it stops as soon
-/// as the bound meets the incumbent). The search closes the rest.
+/// Subgradient steps of each continued ascent at the root, at most. 60 plain steps
+/// bring the bound within 0–1.6 % of the optimum on recorded three-UAV maps (issue
+/// #14); with eight UAVs on 9×9 the bound still rose by 0.5 % between 60 and 400
+/// steps. An ascent stops as soon as the bound meets the incumbent; the search closes
+/// the rest.
 const ROOT_ITERATIONS: usize = 150;
+
+/// Subgradient steps before the first polish: enough for priced costs that steer
+/// the heuristics, so that the rest of the ascent aims at a good plan.
+const ROOT_FIRST_ITERATIONS: usize = 40;
+
+/// Rounds of (polish the plan, continue the ascent) at the root while the gap is open
+/// ([`heuristic`]).
+const ROOT_ROUNDS: usize = 3;
 
 /// Open-node budget of one search (memory guard; the time limit usually binds first).
 const MAX_NODES: usize = 2_000_000;
@@ -142,20 +153,62 @@ impl FleetPlanner {
         );
         let tol = self.tol();
         let deadline = t0 + Duration::from_secs_f64(self.settings.time_limit_s);
-        let dual = ascend(
+        let mut dual = ascend(
             &fleet,
             &mut masks,
             &mut dps,
             &mut best,
-            ROOT_ITERATIONS,
+            ROOT_FIRST_ITERATIONS,
             deadline,
             &tol,
         );
+        let mut iterations = dual.iterations;
+        let gap_open = |best: &Option<Vec<Path>>, lb: f64| {
+            best.as_deref()
+                .map(|b| b.iter().map(|p| p.cost).sum::<f64>())
+                .is_none_or(|ub| ub - lb > tol(ub))
+        };
+        // Polish the plan on the priced costs; with the better plan as the Polyak
+        // target, continue the ascent from λ* (a sharper bound), and polish again.
+        for _ in 0..ROOT_ROUNDS {
+            if !gap_open(&best, dual.bound) {
+                break;
+            }
+            let lb = dual.bound;
+            let closed = |ub: f64| ub - lb <= tol(ub);
+            heuristic::polish(
+                &fleet,
+                &dual.priced,
+                &mut masks,
+                &mut dps,
+                &mut best,
+                deadline,
+                &closed,
+            );
+            if !gap_open(&best, dual.bound) || Instant::now() >= deadline {
+                break;
+            }
+            let more = ascend_from(
+                &fleet,
+                &mut masks,
+                &mut dps,
+                &mut best,
+                (dual.lambda.clone(), dual.mu),
+                ROOT_ITERATIONS,
+                deadline,
+                &tol,
+            );
+            iterations += more.iterations;
+            if more.bound > dual.bound {
+                dual = more;
+            }
+        }
         stats.root_bound = Some(dual.bound);
-        stats.iterations = dual.iterations;
+        stats.iterations = iterations;
         let ub = best
             .as_deref()
             .map(|b| b.iter().map(|p| p.cost).sum::<f64>());
+        stats.root_upper = ub;
         let (best, lb) = match ub {
             Some(ub) if ub - dual.bound <= tol(ub) => (best, dual.bound),
             _ => {
