@@ -169,11 +169,18 @@ impl FleetPlanner {
                 .is_none_or(|ub| ub - lb > tol(ub))
         };
         // Polish the plan on the priced costs; with the better plan as the Polyak
-        // target, continue the ascent from λ* (a sharper bound), and polish again.
-        for _ in 0..ROOT_ROUNDS {
+        // target, continue the ascent from λ* (a sharper bound), and polish again. The
+        // first continuation completes the ROOT_ITERATIONS steps the search's bounds
+        // want; later ones run only while polishing still improves the plan.
+        let total_of = |b: &Option<Vec<Path>>| {
+            b.as_deref()
+                .map_or(f64::INFINITY, |b| b.iter().map(|p| p.cost).sum::<f64>())
+        };
+        for round in 0..ROOT_ROUNDS {
             if !gap_open(&best, dual.bound) {
                 break;
             }
+            let before = total_of(&best);
             let lb = dual.bound;
             let closed = |ub: f64| ub - lb <= tol(ub);
             heuristic::polish(
@@ -185,16 +192,25 @@ impl FleetPlanner {
                 deadline,
                 &closed,
             );
-            if !gap_open(&best, dual.bound) || Instant::now() >= deadline {
+            let improved = total_of(&best) < before - tol(before);
+            if !gap_open(&best, dual.bound)
+                || Instant::now() >= deadline
+                || (round > 0 && !improved)
+            {
                 break;
             }
+            let steps = if round == 0 {
+                ROOT_ITERATIONS - ROOT_FIRST_ITERATIONS
+            } else {
+                ROOT_ITERATIONS
+            };
             let more = ascend_from(
                 &fleet,
                 &mut masks,
                 &mut dps,
                 &mut best,
                 (dual.lambda.clone(), dual.mu),
-                ROOT_ITERATIONS,
+                steps,
                 deadline,
                 &tol,
             );
