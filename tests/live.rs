@@ -43,8 +43,18 @@ fn scenario(extra: &str) -> Scenario {
 /// run against the wall clock at 10×, and seven pairs sharing two cores starve each
 /// other's planners (a guided target then reaches its UAV seconds late in vehicle time).
 fn fly(s: &Scenario, opts: FlySimOptions, out: &Path) -> (Session, FlySimReport) {
+    let _turn = turn();
+    fly_in_turn(s, opts, out)
+}
+
+/// The right to fly: one live/fly-sim pair at a time (see [`fly`]).
+fn turn() -> std::sync::MutexGuard<'static, ()> {
     static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// [`fly`] for a caller that holds its [`turn`].
+fn fly_in_turn(s: &Scenario, opts: FlySimOptions, out: &Path) -> (Session, FlySimReport) {
     let stop = AtomicBool::new(false);
     std::thread::scope(|sc| {
         let live = sc.spawn(|| run_live(s, out, &LiveOptions::default(), &AtomicBool::new(false)));
@@ -587,6 +597,9 @@ fn guided_targets_reach_the_vehicles() {
 fn the_running_mission_is_served_and_its_markers_move() {
     use std::io::BufRead;
     use std::time::{Duration, Instant};
+    // Wait for the turn first: the event stream below must not idle (and time out)
+    // while another test flies.
+    let _turn = turn();
     let mut s = scenario("");
     s.process.t_end = 120.0;
     s.process.snapshot_times = vec![0.0, 120.0];
@@ -643,7 +656,7 @@ fn the_running_mission_is_served_and_its_markers_move() {
             }
             seen
         });
-        let (session, _) = fly(
+        let (session, _) = fly_in_turn(
             &s,
             FlySimOptions {
                 speed: SPEED,
