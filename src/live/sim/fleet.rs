@@ -18,7 +18,7 @@ use super::autopilot::{MissionReceiver, ReceiverFaults};
 use super::vehicle::SimVehicle;
 use crate::live::link::{check, decode, Signing, UdpLink, Verdict};
 use crate::live::spec::Endpoint;
-use crate::process::{integrate, Rk4Workspace};
+use crate::process::{integrate, ProcessStepper};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, SensorModel};
@@ -136,7 +136,9 @@ pub fn fly_sim(
     let mut o0 = model.operators(0.0);
     let mut om = o0.clone();
     let mut o1 = o0.clone();
-    let mut rk = Rk4Workspace::new(n);
+    // The scenario's scheme (RK4 for `central`, SSP-RK3 for `upwind`/`tvd`), as the
+    // closed loop's truth steps.
+    let mut rk = ProcessStepper::new(&model);
     let wall0 = Instant::now();
     let mut buf = vec![0u8; 2048];
     let steps = (t_stop / dt).round() as usize;
@@ -296,7 +298,7 @@ pub fn fly_sim(
         // Advance the truth and the UAVs over [t, t + dt].
         model.update(t + 0.5 * dt, &mut om);
         model.update(t + dt, &mut o1);
-        rk.step([&o0, &om, &o1], &mut c, &theta, dt);
+        rk.step(&model, [&mut o0, &mut om, &mut o1], &mut c, &theta, dt);
         std::mem::swap(&mut o0, &mut o1);
         for u in uavs.iter_mut() {
             u.step(t, dt);
