@@ -178,11 +178,11 @@ noise_std = 0.0
 dropout = 0.0
 seed = 1
 
-[observer]
-p3_initial = 100.0
-q = 1.0
-r = 1.0
-gamma = 1.0
+[observer]           # Table III and Section IV, as in the paper scenario
+p3_initial = 100.0   # P3(0) = 100 I of (34), in the unit of c squared
+q = 1.0              # Q = I of (34), per s
+r = 1.0              # R = I of (33), a tuning (the run is noise-free)
+gamma = 1.0          # gamma = I in (24)
 dt = 1.0             # s: the truth steps with it from t = 0 (same CFL bound); the
                      # UAV loop (Table I gains, time constants >= 5 s) is resolved
 
