@@ -70,6 +70,9 @@ pub struct Session {
     pub(super) theta_info: Mat<f64>,
     /// Under a non-linear scheme (`tvd`): the upwind operators of `P₃`'s time flow.
     cov_ops: Option<[Operators; 3]>,
+    /// Workspaces of the observer step: `ĉ` (n) and one row of `CΨ` (N_θ).
+    chat: Vec<f64>,
+    cpsi_row: Vec<f64>,
     pub vehicles: Vec<Vehicle>,
     pub counters: Counters,
     pub(super) cost: GramianCost,
@@ -149,6 +152,8 @@ impl Session {
                 }
             }),
             cov_ops: (!model.advection.is_linear()).then(|| [o.clone(), o.clone(), o.clone()]),
+            chat: vec![0.0; model.n_states()],
+            cpsi_row: vec![0.0; s.sources.len()],
             vehicles: (0..nv).map(|_| Vehicle::default()).collect(),
             counters: Counters::default(),
             cost: GramianCost {
@@ -477,10 +482,9 @@ impl Session {
             if let Some(u) = self.cov_ops.as_mut() {
                 // As in the closed loop: the observer's operator is A_tvd(·; ĉ(t)) frozen
                 // at its own estimate; P₃'s flow takes the scheme's upwind part.
-                let mut chat = vec![0.0; self.obs.n()];
-                self.obs.c_hat(&mut chat);
+                self.obs.c_hat(&mut self.chat);
                 for o in self.ops.iter_mut() {
-                    self.model.freeze_limiter(o, &chat);
+                    self.model.freeze_limiter(o, &self.chat);
                 }
                 self.model.update(t, &mut u[0]);
                 self.model.update(t + 0.5 * self.dt, &mut u[1]);
@@ -500,13 +504,12 @@ impl Session {
                     (&m1.0, &m1.1),
                 )
             };
-            let mut row = vec![0.0; self.obs.theta_hat.len()];
             add_theta_information(
                 &mut self.theta_info,
                 &m1.0,
                 &self.obs.psi,
                 self.dt / self.s.observer.r,
-                &mut row,
+                &mut self.cpsi_row,
             );
             self.ops.swap(0, 2);
             self.meas0 = m1;
