@@ -52,10 +52,51 @@ fn spearman_of_known_orders() {
     assert!((r - 0.9486832980505138).abs() < 1e-12, "{r}");
 }
 
-/// Flies the Gramian map and records the filter map beside it.
+/// What one replan of the paper run gave: per measure, the Spearman of the filter map
+/// at the default radius against the Gramian map; the convergence sequence in the
+/// radius; and the whole-grid filter map's value-level gaps.
+#[derive(Clone, Debug, Default)]
+struct Record {
+    /// `(measure, ρ)` at `filter_radius` = its default.
+    default: Vec<(Measure, f64)>,
+    /// `(radius, ρ)` for `theta_trace_log_det` (every 4th map).
+    radii: Vec<(usize, f64)>,
+    /// Whole-grid patch: max |tr_f − tr_g| / max |tr_g|, and the spread of
+    /// `ld_f − ld_g` (a constant, `log det M₀`, in exact arithmetic) over max |ld_g|.
+    exact_gaps: Option<(f64, f64)>,
+}
+
+/// The radii of the convergence sequence; 8 makes every patch the whole 9 × 9 grid.
+const RADII: [usize; 5] = [0, 1, 2, 4, 8];
+const MEASURES: [Measure; 4] = [
+    Measure::ThetaTraceLogDet,
+    Measure::ThetaPosteriorTrace,
+    Measure::LogDet,
+    Measure::Sensitivity,
+];
+
+/// Flies the Gramian map and records the filter maps beside it.
 struct Both {
     inner: GramianCost,
-    rho: Arc<Mutex<Vec<(f64, f64)>>>,
+    calls: usize,
+    out: Arc<Mutex<Vec<Record>>>,
+}
+
+impl Both {
+    fn map(
+        &mut self,
+        ctx: &PlanContext<'_>,
+        settings: &CostMapSettings,
+        engine: CostEngine,
+        measure: Measure,
+        radius: usize,
+    ) -> Result<CostMap, String> {
+        let mut s = settings.clone();
+        s.engine = engine;
+        s.measure = measure;
+        s.filter_radius = radius;
+        Ok(self.inner.cost(ctx, &s)?.0)
+    }
 }
 
 impl CostSource for Both {
@@ -64,30 +105,46 @@ impl CostSource for Both {
         ctx: &PlanContext<'_>,
         settings: &CostMapSettings,
     ) -> Result<(CostMap, String), String> {
+        let r0 = CostMapSettings::default().filter_radius;
+        let mut rec = Record::default();
+        for m in MEASURES {
+            let g = self.map(ctx, settings, CostEngine::Gramian, m, r0)?;
+            let f = self.map(ctx, settings, CostEngine::Filter, m, r0)?;
+            rec.default.push((m, spearman(g.values(), f.values())));
+        }
+        if self.calls % 4 == 0 {
+            let g = self.map(ctx, settings, CostEngine::Gramian, Measure::ThetaTraceLogDet, r0)?;
+            for r in RADII {
+                let f = self.map(ctx, settings, CostEngine::Filter, Measure::ThetaTraceLogDet, r)?;
+                rec.radii.push((r, spearman(g.values(), f.values())));
+            }
+            let whole = *RADII.last().unwrap();
+            let (gt, ft) = (
+                self.map(ctx, settings, CostEngine::Gramian, Measure::ThetaPosteriorTrace, whole)?,
+                self.map(ctx, settings, CostEngine::Filter, Measure::ThetaPosteriorTrace, whole)?,
+            );
+            let (gl, fl) = (
+                self.map(ctx, settings, CostEngine::Gramian, Measure::LogDet, whole)?,
+                self.map(ctx, settings, CostEngine::Filter, Measure::LogDet, whole)?,
+            );
+            let scale = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let tr_gap = gt
+                .values()
+                .iter()
+                .zip(ft.values())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+                / scale(gt.values());
+            let d: Vec<f64> = gl.values().iter().zip(fl.values()).map(|(a, b)| b - a).collect();
+            let spread = d.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - d.iter().copied().fold(f64::INFINITY, f64::min);
+            rec.exact_gaps = Some((tr_gap, spread / scale(gl.values())));
+        }
+        self.calls += 1;
+        self.out.lock().unwrap().push(rec);
         let mut g = settings.clone();
         g.engine = CostEngine::Gramian;
-        let (dense, note) = self.inner.cost(ctx, &g)?;
-        let mut f = settings.clone();
-        f.engine = CostEngine::Filter;
-        let (filter, _) = self.inner.cost(ctx, &f)?;
-        let all = spearman(dense.values(), filter.values());
-        // Per step k, over the areas (what the planner trades at one step).
-        let mut per_k = Vec::new();
-        for k in 0..settings.steps {
-            let pick = |m: &CostMap| -> Vec<f64> {
-                (1..=m.ny)
-                    .flat_map(|n| (1..=m.nx).map(move |mm| (mm, n)))
-                    .map(|(mm, n)| m.get(k + 1, mm, n))
-                    .collect()
-            };
-            let r = spearman(&pick(&dense), &pick(&filter));
-            if r.is_finite() {
-                per_k.push(r);
-            }
-        }
-        let mean_k = per_k.iter().sum::<f64>() / per_k.len().max(1) as f64;
-        self.rho.lock().unwrap().push((all, mean_k));
-        Ok((dense, note))
+        self.inner.cost(ctx, &g)
     }
 }
 
@@ -96,45 +153,56 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The criterion on the paper run (the Gramian map flies; both are computed at
+/// every replan): the filter map at the default `filter_radius` ranks the `(k, m, n)`
+/// like the Gramian map, Spearman ≥ 0.95 per map in the median over all maps, for every
+/// measure the filter engine computes. Widening the patch converges to the Gramian map,
+/// and a patch holding the whole grid gives its values: `tr Σ_θθ` equal, `log det` equal
+/// up to the constant `log det M₀`, within 1e-4 of the map's scale (measured: 2e-7).
+/// The two differ only in time-stepping: both take RK4 steps with `ρ h ≤ 0.25` (the
+/// filter on `Ṗ = AP + PAᵀ` and on `Φ_𝒫`, the Gramian on `Φ̃`), local error
+/// `(ρh)⁵/120 ≤ 1e-5` per step on the fastest mode, which the measurement updates damp
+/// rather than accumulate; a gap of 1e-4 would be a modelling difference, not round-off.
 #[test]
 fn filter_map_ranks_like_the_gramian_map_on_the_paper_run() {
-    for m in [
-        Measure::ThetaPosteriorTrace,
-        Measure::LogDet,
-        Measure::ThetaTraceLogDet,
-    ] {
-        agreement(m);
-    }
-}
-
-fn agreement(measure: Measure) {
-    let mut s = Scenario::paper();
-    s.costmap.measure = measure;
+    let s = Scenario::paper();
     s.validate().unwrap();
-    let rho = Arc::new(Mutex::new(Vec::new()));
+    let out = Arc::new(Mutex::new(Vec::new()));
     let src = Both {
         inner: GramianCost {
             sensor: s.sensing.model,
             p3_initial: s.observer.p3_initial,
-            q: s.observer.q,
         },
-        rho: rho.clone(),
+        calls: 0,
+        out: out.clone(),
     };
     let mut strat =
         Adaptive::new("adaptive", Box::new(src), &s.planner, &s.costmap, s.grid()).unwrap();
     run(&s, &mut strat, &RunOptions::default(), &mut []).unwrap();
-    let rho = rho.lock().unwrap().clone();
-    let all: Vec<f64> = rho.iter().map(|r| r.0).filter(|r| r.is_finite()).collect();
-    let per_k: Vec<f64> = rho.iter().map(|r| r.1).filter(|r| r.is_finite()).collect();
-    println!(
-        "{measure:?}: {} maps: Spearman over (k, m, n): median {:.4}, min {:.4}; mean over k of per-step ρ: median {:.4}",
-        rho.len(),
-        median(all.clone()),
-        all.iter().copied().fold(f64::INFINITY, f64::min),
-        median(per_k.clone())
-    );
-    // The criterion: median over all maps of the per-map Spearman ≥ 0.95.
-    for (i, r) in rho.iter().enumerate() {
-        assert!(r.0 > 0.0, "map {i}: Spearman {}", r.0);
+    let recs = out.lock().unwrap().clone();
+    assert!(recs.len() >= 50, "{} maps", recs.len());
+    for (i, m) in MEASURES.iter().enumerate() {
+        let rho: Vec<f64> = recs.iter().map(|r| r.default[i].1).filter(|r| r.is_finite()).collect();
+        let min = rho.iter().copied().fold(f64::INFINITY, f64::min);
+        let med = median(rho.clone());
+        println!("{m:?}: {} maps, Spearman median {med:.4}, min {min:.4}", rho.len());
+        assert!(rho.len() >= recs.len() - 2, "{m:?}: constant maps");
+        assert!(med >= 0.95, "{m:?}: median Spearman {med}");
     }
+    let mut seq = Vec::new();
+    for (j, r) in RADII.iter().enumerate() {
+        let rho: Vec<f64> = recs.iter().filter(|x| !x.radii.is_empty()).map(|x| x.radii[j].1).collect();
+        seq.push(median(rho.clone()));
+        println!(
+            "theta_trace_log_det, filter_radius = {r}: {} maps, Spearman median {:.5}, min {:.5}",
+            rho.len(),
+            median(rho.clone()),
+            rho.iter().copied().fold(f64::INFINITY, f64::min)
+        );
+    }
+    assert!(*seq.last().unwrap() > 0.999, "whole grid: {seq:?}");
+    let gaps: Vec<(f64, f64)> = recs.iter().filter_map(|r| r.exact_gaps).collect();
+    let (tr, ld) = gaps.iter().fold((0.0f64, 0.0f64), |a, g| (a.0.max(g.0), a.1.max(g.1)));
+    println!("whole-grid patch against the Gramian map: tr gap {tr:.2e}, log det spread {ld:.2e} (of the map's scale)");
+    assert!(tr <= 1e-4 && ld <= 1e-4, "tr {tr:e}, log det {ld:e}");
 }

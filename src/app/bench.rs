@@ -169,7 +169,8 @@ pub fn bench_sweep(
                 let mut input = CostMapInput::new(&model, 100.0);
                 input.samples = &past;
                 input.psi = Some(psi.as_ref());
-                input.covariance = Some(&*obs.p3);
+                // No history in the bench: P₃ now stands in for P₃(t₀).
+                input.p3_start = Some(&*obs.p3);
                 Some(time(repeats, || {
                     map = cost_map(&s.costmap, &input).ok().map(|o| o.map);
                 }))

@@ -83,6 +83,5 @@ pub(crate) fn gramian_cost_source(
     Ok(Box::new(crate::simulation::strategies::GramianCost {
         sensor: s.sensing.model,
         p3_initial: s.observer.p3_initial,
-        q: s.observer.q,
     }))
 }

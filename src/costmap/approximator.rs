@@ -49,14 +49,10 @@ pub struct CostMapInput<'a> {
     /// Compute the spectrum of every `W̃ᵏ_mn` for the diagnostics (one symmetric
     /// eigenvalue problem per area and step; always done for `InverseSigmaMin`).
     pub spectrum: bool,
-    /// The observer's `P₃(t)` now, dense or localized: the filter engine's prior of
-    /// `z` ([`super::filter`]); `None` for `p3_initial · I`.
-    pub covariance: Option<&'a dyn Covariance>,
-    /// `G_past = ∫_{t₀}^{t} (CΨ)ᵀ(CΨ) dτ` (`N_θ × N_θ`), the leak rates' information
-    /// from the past horizon, for the filter engine; `None` for none.
-    pub theta_information: Option<MatRef<'a, f64>>,
-    /// `Q₃ = q I` of (34) (Table III: 1), the filter engine's random walk of `z`.
-    pub q: f64,
+    /// `P₃(t₀)`, the observer's covariance at the start of the past horizon, in its
+    /// own representation (dense or localized): the filter engine's prior
+    /// ([`super::filter`]). `None`: `p3` if given, else `p3_initial · I`.
+    pub p3_start: Option<&'a dyn Covariance>,
 }
 
 impl<'a> CostMapInput<'a> {
@@ -71,9 +67,7 @@ impl<'a> CostMapInput<'a> {
             p3_initial: 100.0,
             psi: None,
             spectrum: false,
-            covariance: None,
-            theta_information: None,
-            q: 1.0,
+            p3_start: None,
         }
     }
 }
@@ -194,6 +188,28 @@ struct AreaResult {
 }
 
 /// `−Σ_rows ‖row · Ψ(t + k D_t)‖²` for each step `k` (the sensitivity measure).
+/// The observer's `Ψ` propagated open loop to the ends of the planner steps,
+/// `t + k D_t`, `k = 1..N_H` (the sensitivity measure's input, either engine).
+pub(crate) fn psi_at_steps(
+    settings: &CostMapSettings,
+    input: &CostMapInput<'_>,
+) -> Result<Vec<Mat<f64>>, CostMapError> {
+    let (n, p) = (input.model.n_states(), input.model.n_theta());
+    let psi = input.psi.ok_or_else(|| {
+        CostMapError::Input("the sensitivity measure needs the observer's Ψ".into())
+    })?;
+    assert!(
+        psi.nrows() == n && psi.ncols() == p,
+        "Ψ is {}×{}, need {n}×{p}",
+        psi.nrows(),
+        psi.ncols()
+    );
+    let times: Vec<f64> = (1..=settings.steps)
+        .map(|k| input.t + k as f64 * settings.dt_plan)
+        .collect();
+    Ok(propagate(input.model, psi, input.t, &times))
+}
+
 pub(crate) fn sensitivity_values(
     rows: &[SensorRow],
     psi_future: &[Mat<f64>],
@@ -245,19 +261,7 @@ pub fn cost_map(
         Mat::zeros(0, 0)
     };
     let psi_future = if measure == Measure::Sensitivity {
-        let psi = input.psi.ok_or_else(|| {
-            CostMapError::Input("the sensitivity measure needs the observer's Ψ".into())
-        })?;
-        assert!(
-            psi.nrows() == n && psi.ncols() == p,
-            "Ψ is {}×{}, need {n}×{p}",
-            psi.nrows(),
-            psi.ncols()
-        );
-        let times: Vec<f64> = (1..=plan.steps)
-            .map(|k| input.t + k as f64 * settings.dt_plan)
-            .collect();
-        propagate(input.model, psi, input.t, &times)
+        psi_at_steps(settings, input)?
     } else {
         Vec::new()
     };

@@ -89,6 +89,34 @@ pub(crate) fn quadrature(settings: &CostMapSettings) -> (usize, f64) {
     (sub, settings.dt_plan / sub as f64)
 }
 
+/// The past samples inside `[t₀, t]` in time order, as `(index into samples, τ_i
+/// clamped to [t₀, t], ω_i)` with the trapezoid weights of the past part of (39) on
+/// their own (possibly uneven) times: `ω_i = (τ_{i+1} − τ_{i−1}) / 2`, one-sided at the
+/// ends (s).
+pub(crate) fn past_weights(
+    samples: &[(f64, crate::sensing::MeasurementMatrix)],
+    t0: f64,
+    t: f64,
+) -> Vec<(usize, f64, f64)> {
+    let eps = 1e-9 * (1.0 + t.abs());
+    let mut used: Vec<usize> = (0..samples.len())
+        .filter(|&i| {
+            let tau = samples[i].0;
+            tau >= t0 - eps && tau <= t + eps
+        })
+        .collect();
+    used.sort_by(|&a, &b| samples[a].0.total_cmp(&samples[b].0));
+    let times: Vec<f64> = used.iter().map(|&i| samples[i].0.clamp(t0, t)).collect();
+    let nt = times.len();
+    (0..nt)
+        .map(|k| {
+            let lo = times[k.saturating_sub(1)];
+            let hi = times[(k + 1).min(nt - 1)];
+            (used[k], times[k], 0.5 * (hi - lo))
+        })
+        .collect()
+}
+
 /// Areas per side and the non-empty sensor rows of a static sensor at each area
 /// centre `Q_mn = (D_xy m, D_xy n)`, area index `(n − 1) N_areas,x + (m − 1)`.
 pub(crate) fn area_rows(
@@ -125,20 +153,9 @@ impl Plan {
         let dim = n + p;
         let t0 = (t - settings.t_past).max(0.0).min(t);
 
-        // Past samples inside [t₀, t], in time order.
-        let eps = 1e-9 * (1.0 + t.abs());
-        let mut used: Vec<usize> = (0..input.samples.len())
-            .filter(|&i| {
-                let tau = input.samples[i].0;
-                tau >= t0 - eps && tau <= t + eps
-            })
-            .collect();
-        used.sort_by(|&a, &b| input.samples[a].0.total_cmp(&input.samples[b].0));
-        let past_times: Vec<f64> = used
-            .iter()
-            .map(|&i| input.samples[i].0.clamp(t0, t))
-            .collect();
-        for &i in &used {
+        let past_w = past_weights(input.samples, t0, t);
+        let past_times: Vec<f64> = past_w.iter().map(|&(_, tau, _)| tau).collect();
+        for &(i, _, _) in &past_w {
             assert_eq!(
                 input.samples[i].1.ncols, n,
                 "past sample {i}: C has {} columns, the model {n} states",
@@ -173,39 +190,25 @@ impl Plan {
         };
 
         // Past part: trapezoid on the sample times, as one product SᵀS.
-        let nt = past_times.len();
-        let weight = |i: usize| {
-            let lo = if i > 0 {
-                past_times[i - 1]
-            } else {
-                past_times[i]
-            };
-            let hi = if i + 1 < nt {
-                past_times[i + 1]
-            } else {
-                past_times[i]
-            };
-            0.5 * (hi - lo)
-        };
-        let rows: Vec<(usize, &SensorRow)> = used
+        let rows: Vec<(usize, f64, &SensorRow)> = past_w
             .iter()
             .enumerate()
-            .flat_map(|(k, &i)| {
+            .filter(|(_, &(_, _, w))| w > 0.0)
+            .flat_map(|(k, &(i, _, w))| {
                 input.samples[i]
                     .1
                     .rows
                     .iter()
                     .filter(|r| r.len > 0)
-                    .map(move |r| (k, r))
+                    .map(move |r| (k, w, r))
             })
-            .filter(|&(k, _)| weight(k) > 0.0)
             .collect();
         let mut s = Mat::zeros(rows.len(), dim);
-        for (r, &(k, row)) in rows.iter().enumerate() {
+        for (r, &(k, w, row)) in rows.iter().enumerate() {
             sensor_row_times(
                 row,
                 past_tr.top[k].as_ref(),
-                weight(k).sqrt(),
+                w.sqrt(),
                 s.as_mut().subrows_mut(r, 1),
             );
         }
@@ -229,7 +232,7 @@ impl Plan {
             sub,
             h_q,
             past,
-            past_samples: used.len(),
+            past_samples: past_w.len(),
             future,
             areas,
         })

@@ -50,8 +50,9 @@ pub enum CostEngine {
     /// One `(n + N_θ)²` extended Gramian and factorisation per area and step,
     /// (39)–(41) (`costmap::gramian`): the reference.
     Gramian,
-    /// A predictive filter per area on the observer's `P₃` and `Ψ`
-    /// (`costmap::filter`): no `n²` object, for real-size grids.
+    /// The same prior in covariance form, `P₃(t₀)` filtered through the past samples,
+    /// and a predictive filter per area on a transport patch (`costmap::filter`): no
+    /// `n²` object, for real-size grids.
     Filter,
 }
 
@@ -83,6 +84,11 @@ pub struct CostMapSettings {
     /// `β` of [`Measure::ThetaTraceLogDet`], dimensionless in `[0, 1]` (0 is
     /// `ThetaPosteriorTrace`, 1 is `LogDet`); unused by the other measures.
     pub blend_weight: f64,
+    /// The filter engine's transport patch: the states within this many grid cells
+    /// (Chebyshev distance) of an area's sensor nodes carry the transport of the
+    /// `z` error over the future horizon (`costmap::filter`); the Gramian engine
+    /// ignores it. Larger converges to the Gramian map (`tests/costmap_filter.rs`).
+    pub filter_radius: usize,
 }
 
 impl Default for CostMapSettings {
@@ -98,6 +104,7 @@ impl Default for CostMapSettings {
             reference: GramianReference::PastStart,
             prior_theta_variance: 1.0,
             blend_weight: 0.5,
+            filter_radius: 2,
         }
     }
 }

@@ -6,4 +6,4 @@ mod settings;
 
 pub use covariance::{Covariance, CovarianceChoice};
 pub use observer::{AdaptiveObserver, ObserverError};
-pub use settings::ObserverSettings;
+pub use settings::{ObserverSettings, DEFAULT_LOCALIZATION_RADIUS};

@@ -25,7 +25,6 @@ use crate::planning::{
     planner_for, PlanOutcome, PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings,
 };
 use crate::simulation::strategies::CostSource;
-use crate::simulation::theta_info::trapezoid;
 use crate::simulation::PlanContext;
 use crate::vehicle::UavState;
 
@@ -163,7 +162,6 @@ impl Session {
             .filter(|(a, _)| *a >= t0 - 1e-9)
             .cloned()
             .collect();
-        let g_past = trapezoid(&self.psi_gram, t0, self.obs.theta_hat.len());
         let uavs: Vec<UavState> = active
             .iter()
             .map(|(_, q)| UavState { q: *q, r: [0.0; 2] })
@@ -174,10 +172,10 @@ impl Session {
             uavs: &uavs,
             references: &[],
             past: &past,
-            prior_p3: self.p3_hist.front().and_then(|(_, m)| m.as_ref()),
+            prior_p3: self.p3_hist.front().and_then(|(_, m)| m.dense.as_ref()),
+            prior_cov: self.p3_hist.front().and_then(|(_, m)| m.cov.as_deref()),
             p3: &*self.obs.p3,
             psi: &self.obs.psi,
-            theta_information: &g_past,
         };
         let cost = match self.cost.cost(&ctx, &self.s.costmap) {
             Ok((c, _)) => c,

@@ -40,9 +40,9 @@ use crate::planning::{PlannerSettings, RecedingPlanner};
 use crate::process::{Operators, ProcessModel};
 use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
-use crate::simulation::gramian_prior;
+use crate::simulation::{horizon_prior, HorizonPrior};
 use crate::simulation::strategies::GramianCost;
-use crate::simulation::theta_info::{add_theta_information, cpsi_gram};
+use crate::simulation::theta_info::add_theta_information;
 
 /// The session: registry, observer, planner and the outputs in memory.
 pub struct Session {
@@ -61,11 +61,9 @@ pub struct Session {
     record_every: usize,
     meas0: (MeasurementMatrix, Vec<f64>),
     pub(super) past: VecDeque<(f64, MeasurementMatrix)>,
-    /// `P₃` at the `D_t` ticks of the cost map's past horizon, dense where the Gramian
-    /// engine wants it (as in the closed loop).
-    pub(super) p3_hist: VecDeque<(f64, Option<Mat<f64>>)>,
-    /// `(CΨ)ᵀ(CΨ)` at the samples of `past`, for `G_past`.
-    pub(super) psi_gram: VecDeque<(f64, Mat<f64>)>,
+    /// `P₃` at the `D_t` ticks of the cost map's past horizon, in the form the cost
+    /// engine reads (as in the closed loop).
+    pub(super) p3_hist: VecDeque<(f64, HorizonPrior)>,
     /// `I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ`: θ̂'s information, for its standard deviation.
     pub(super) theta_info: Mat<f64>,
     /// Under a non-linear scheme (`tvd`): the upwind operators of `P₃`'s time flow.
@@ -143,7 +141,6 @@ impl Session {
             meas0: (MeasurementMatrix::default(), Vec::new()),
             past: VecDeque::new(),
             p3_hist: VecDeque::new(),
-            psi_gram: VecDeque::new(),
             theta_info: Mat::from_fn(s.sources.len(), s.sources.len(), |a, b| {
                 if a == b {
                     1.0 / s.costmap.prior_theta_variance
@@ -159,7 +156,6 @@ impl Session {
             cost: GramianCost {
                 sensor: SensorModel::Point,
                 p3_initial: s.observer.p3_initial,
-                q: s.observer.q,
             },
             planner: RecedingPlanner::new(inner, settings),
             oracle,
@@ -458,18 +454,16 @@ impl Session {
                     .filter_map(|v| v.position_at(t))
                     .collect();
                 let cm = MeasurementMatrix::new(&self.grid, SensorModel::Point, &q, None);
-                self.psi_gram.push_back((t, cpsi_gram(&cm, &self.obs.psi)));
                 self.past.push_back((t, cm));
                 let tp = self.s.costmap.t_past;
                 while self.past.front().is_some_and(|(a, _)| *a < t - tp - 1e-9) {
                     self.past.pop_front();
-                    self.psi_gram.pop_front();
                 }
             }
             if k % self.tick_every == 0 {
                 let uses_filter = self.s.costmap.uses_filter(self.obs.n());
                 self.p3_hist
-                    .push_back((t, gramian_prior(&*self.obs.p3, uses_filter)));
+                    .push_back((t, horizon_prior(&*self.obs.p3, uses_filter)));
                 let t0 = (t - self.s.costmap.t_past).max(0.0);
                 while self.p3_hist.len() > 1 && self.p3_hist[1].0 <= t0 + 1e-9 {
                     self.p3_hist.pop_front();

@@ -19,7 +19,7 @@ use rand_distr::StandardNormal;
 use super::observe::Observe;
 use super::record::{RunInfo, RunSummary, Snapshot, StepRecord};
 use super::strategy::{Motion, PlanContext, Strategy, StrategyError};
-use super::theta_info::{add_theta_information, cpsi_gram, theta_std_of, trapezoid};
+use super::theta_info::{add_theta_information, theta_std_of};
 use crate::estimation::{AdaptiveObserver, Covariance, ObserverError};
 use crate::planning::PlanStatus;
 use crate::process::{integrate, ProcessStepper};
@@ -168,11 +168,8 @@ pub fn run(
     let mut chat = vec![0.0; n];
     let (mut m0, mut y0) = measure(&q, &c, &mut rng);
     let mut past: VecDeque<(f64, MeasurementMatrix)> = VecDeque::new();
-    // (CΨ)ᵀ(CΨ) at the same times, for the leak rates' past information G_past.
-    let mut psi_gram: VecDeque<(f64, Mat<f64>)> = VecDeque::new();
-    // P₃ history for the Gramian cost map's prior: the dense P₃, or a localized one
-    // expanded up to DENSE_PRIOR_MAX_STATES states (above that the map uses P₃(0)).
-    let mut p3_hist: VecDeque<(f64, Option<Mat<f64>>)> = VecDeque::new();
+    // P₃ history for the cost map's prior at t₀ (`horizon_prior`).
+    let mut p3_hist: VecDeque<(f64, HorizonPrior)> = VecDeque::new();
     let mut paths: Vec<Vec<[f64; 2]>> = q.iter().map(|&x| vec![x]).collect();
     let mut summary = RunSummary::default();
     let mut plan_status: Option<PlanStatus> = None;
@@ -298,18 +295,16 @@ pub fn run(
         // Measurements for the cost map's past horizon.
         if k % quad_every == 0 {
             let cm = MeasurementMatrix::new(&grid, s.sensing.model, &q, None);
-            psi_gram.push_back((t, cpsi_gram(&cm, &obs.psi)));
             past.push_back((t, cm));
             while past
                 .front()
                 .is_some_and(|(tp, _)| *tp < t - cm_set.t_past - 1e-9)
             {
                 past.pop_front();
-                psi_gram.pop_front();
             }
         }
         if k % tick_every == 0 {
-            p3_hist.push_back((t, gramian_prior(&*obs.p3, cm_set.uses_filter(n))));
+            p3_hist.push_back((t, horizon_prior(&*obs.p3, cm_set.uses_filter(n))));
             let t0 = (t - cm_set.t_past).max(0.0);
             while p3_hist.len() > 1 && p3_hist[1].0 <= t0 + 1e-9 {
                 p3_hist.pop_front();
@@ -321,17 +316,16 @@ pub fn run(
                     .cloned()
                     .collect();
                 let refs_now = refs.clone();
-                let g_past = trapezoid(&psi_gram, t0, p);
                 let ctx = PlanContext {
                     t,
                     model: &model,
                     uavs: &uavs,
                     references: &refs_now,
                     past: &past_v,
-                    prior_p3: p3_hist.front().and_then(|(_, m)| m.as_ref()),
+                    prior_p3: p3_hist.front().and_then(|(_, m)| m.dense.as_ref()),
+                    prior_cov: p3_hist.front().and_then(|(_, m)| m.cov.as_deref()),
                     p3: &*obs.p3,
                     psi: &obs.psi,
-                    theta_information: &g_past,
                 };
                 if let Some(ev) = strategy.replan(&ctx, &mut refs) {
                     plan_seconds = ev.cost_seconds + ev.plan_seconds;
@@ -471,14 +465,31 @@ fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
     c[i] - psi_theta - obs.z_hat[i]
 }
 
-/// `P₃` as the Gramian cost map's prior wants it (`PlanContext::prior_p3`): the dense
-/// matrix, or a localized one expanded up to [`DENSE_PRIOR_MAX_STATES`] states (above
-/// that the map uses `P₃(0)`); nothing for the filter engine, which reads `P₃(t)` itself.
-pub(crate) fn gramian_prior(p3: &dyn Covariance, uses_filter: bool) -> Option<Mat<f64>> {
+/// `P₃(τ)` kept for the cost map's prior when `τ` becomes the start `t₀` of the past
+/// horizon, in the form its engine reads.
+pub(crate) struct HorizonPrior {
+    /// For the Gramian engine (`PlanContext::prior_p3`): the dense matrix, or a
+    /// localized one expanded up to [`DENSE_PRIOR_MAX_STATES`] states (above that the
+    /// map uses `P₃(0)`).
+    pub dense: Option<Mat<f64>>,
+    /// For the filter engine (`PlanContext::prior_cov`): a copy in its own
+    /// representation, `O(n·(2L+1)²)` when localized.
+    pub cov: Option<Box<dyn Covariance>>,
+}
+
+/// The [`HorizonPrior`] of `p3` for the engine `uses_filter` selects.
+pub(crate) fn horizon_prior(p3: &dyn Covariance, uses_filter: bool) -> HorizonPrior {
     if uses_filter {
-        return None;
+        return HorizonPrior {
+            dense: None,
+            cov: Some(p3.clone_box()),
+        };
     }
-    p3.dense()
-        .cloned()
-        .or_else(|| (p3.n() <= DENSE_PRIOR_MAX_STATES).then(|| p3.to_dense()))
+    HorizonPrior {
+        dense: p3
+            .dense()
+            .cloned()
+            .or_else(|| (p3.n() <= DENSE_PRIOR_MAX_STATES).then(|| p3.to_dense())),
+        cov: None,
+    }
 }

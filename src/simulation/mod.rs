@@ -7,7 +7,7 @@ pub mod strategies;
 mod strategy;
 pub(crate) mod theta_info;
 
-pub(crate) use closed_loop::gramian_prior;
+pub(crate) use closed_loop::{horizon_prior, HorizonPrior};
 pub use closed_loop::{run, RunOptions, SimulationError, DENSE_PRIOR_MAX_STATES};
 pub use observe::{Observe, ProgressObserver};
 pub use record::{RunInfo, RunSummary, Snapshot, StepRecord};

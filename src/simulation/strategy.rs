@@ -29,15 +29,14 @@ pub struct PlanContext<'a> {
     pub references: &'a [Arc<dyn Reference>],
     /// Measurements taken since `max(0, t − T_H)`: `(τ, C(q(τ)))` every quadrature step.
     pub past: &'a [(f64, MeasurementMatrix)],
-    /// The observer's `P₃` at `max(0, t − T_H)` (the prior at the Gramian's reference
-    /// time), when `P₃` is dense.
+    /// The observer's `P₃` at `t₀ = max(0, t − T_H)` (the prior at the Gramian's
+    /// reference time) as a dense matrix, for the Gramian engine.
     pub prior_p3: Option<&'a Mat<f64>>,
+    /// The same `P₃(t₀)` in its own representation, for the filter engine.
+    pub prior_cov: Option<&'a dyn Covariance>,
     /// The observer's `P₃(t)` and `Ψ(t)` now.
     pub p3: &'a dyn Covariance,
     pub psi: &'a Mat<f64>,
-    /// `G_past = ∫ (CΨ)ᵀ(CΨ) dτ` over `[max(0, t − T_H), t]` (`N_θ × N_θ`), what the
-    /// samples taught about the leak rates (the filter cost engine's `Σ_θ`).
-    pub theta_information: &'a Mat<f64>,
 }
 
 /// What a replan did, for the record.

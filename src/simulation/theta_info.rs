@@ -1,47 +1,9 @@
 //! What the samples taught about the leak rates `θ`: the information
-//! `I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ` behind θ̂'s standard deviation in the records, and the
-//! past Gramian `G_past = ∫ (CΨ)ᵀ(CΨ) dτ` the filter cost engine takes as `Σ_θ`'s data
-//! part. Shared by the closed loop and the live session.
-use std::collections::VecDeque;
-
+//! `I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ` behind θ̂'s standard deviation in the records. Shared by
+//! the closed loop and the live session.
 use faer::Mat;
 
 use crate::sensing::MeasurementMatrix;
-
-/// `(CΨ)ᵀ(CΨ)` (`N_θ × N_θ`) over the non-empty rows of `cm`.
-pub(crate) fn cpsi_gram(cm: &MeasurementMatrix, psi: &Mat<f64>) -> Mat<f64> {
-    let p = psi.ncols();
-    let mut g = Mat::zeros(p, p);
-    for r in cm.rows.iter().filter(|r| r.len > 0) {
-        let v: Vec<f64> = (0..p)
-            .map(|c| r.iter().map(|(j, w)| w * psi[(j, c)]).sum())
-            .collect();
-        for a in 0..p {
-            for b in 0..p {
-                g[(a, b)] += v[a] * v[b];
-            }
-        }
-    }
-    g
-}
-
-/// `G_past = ∫_{t₀}^{t} (CΨ)ᵀ(CΨ) dτ` by the trapezoid rule on the samples at or after
-/// `t₀` (the weights of the Gramian's past part, `costmap::gramian`).
-pub(crate) fn trapezoid(hist: &VecDeque<(f64, Mat<f64>)>, t0: f64, p: usize) -> Mat<f64> {
-    let used: Vec<&(f64, Mat<f64>)> = hist.iter().filter(|(tp, _)| *tp >= t0 - 1e-9).collect();
-    let mut g = Mat::zeros(p, p);
-    for (i, (_, m)) in used.iter().enumerate() {
-        let lo = used[i.saturating_sub(1)].0;
-        let hi = used[(i + 1).min(used.len() - 1)].0;
-        let w = 0.5 * (hi - lo);
-        for a in 0..p {
-            for b in 0..p {
-                g[(a, b)] += w * m[(a, b)];
-            }
-        }
-    }
-    g
-}
 
 /// `info += w (CΨ)ᵀ(CΨ)`, one row of `CΨ` at a time (zero rows skipped).
 pub(crate) fn add_theta_information(

@@ -16,6 +16,16 @@ pub struct DenseCovariance {
 }
 
 impl DenseCovariance {
+    /// The given symmetric positive definite `p` (`n × n`).
+    #[track_caller]
+    pub fn from_matrix(p: Mat<f64>) -> Self {
+        let n = p.nrows();
+        assert_eq!(p.ncols(), n, "P₃ is {n}×{}, not square", p.ncols());
+        let mut c = Self::new(n, 0.0);
+        c.p = p;
+        c
+    }
+
     /// `P₃(0) = p0 I`.
     pub fn new(n: usize, p0: f64) -> Self {
         let mut p = Mat::zeros(n, n);

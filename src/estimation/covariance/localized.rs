@@ -188,6 +188,12 @@ impl Covariance for LocalizedCovariance {
         let w = self.width() as isize;
         let l = radius as isize;
         let centre = r / 2;
+        let len = self.data.len();
+        for buf in self.kp.iter_mut().chain([&mut self.p_arg, &mut self.ap]) {
+            if buf.len() != len {
+                *buf = vec![0.0; len];
+            }
+        }
         let stage_ops = [ops[0], ops[1], ops[1], ops[2]];
         let coef = [0.0, 0.5, 0.5, 1.0];
         for s in 0..4 {
@@ -351,7 +357,20 @@ impl Covariance for LocalizedCovariance {
         format!("localized(L={})", self.radius)
     }
 
+    /// A copy of `P` alone: the RK4 workspaces (six more arrays of `P`'s size) are
+    /// allocated again at the copy's first `predict`, so the cost map's history of
+    /// `P₃` (one copy per `D_t` of the past horizon) costs one array each.
     fn clone_box(&self) -> Box<dyn Covariance> {
-        Box::new(self.clone())
+        Box::new(Self {
+            nx: self.nx,
+            ny: self.ny,
+            radius: self.radius,
+            data: self.data.clone(),
+            kp: std::array::from_fn(|_| Vec::new()),
+            p_arg: Vec::new(),
+            ap: Vec::new(),
+            support: Vec::new(),
+            marked: vec![false; self.marked.len()],
+        })
     }
 }

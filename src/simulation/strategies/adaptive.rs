@@ -66,8 +66,6 @@ pub struct GramianCost {
     pub sensor: SensorModel,
     /// `P₃(0)` scale, the prior when the observer's `P₃` at `t₀` is not available.
     pub p3_initial: f64,
-    /// `Q₃ = q I` of (34), for the filter engine.
-    pub q: f64,
 }
 
 impl CostSource for GramianCost {
@@ -82,9 +80,7 @@ impl CostSource for GramianCost {
         input.p3 = ctx.prior_p3.map(|m| m.as_ref());
         input.p3_initial = self.p3_initial;
         input.psi = Some(ctx.psi.as_ref());
-        input.covariance = Some(ctx.p3);
-        input.theta_information = Some(ctx.theta_information.as_ref());
-        input.q = self.q;
+        input.p3_start = ctx.prior_cov;
         let out = cost_map(settings, &input).map_err(|e| e.to_string())?;
         let note = match (out.status, out.diagnostics.range) {
             (CostMapStatus::Finite, Some((lo, hi))) => format!("U in [{lo:.3e}, {hi:.3e}]"),
