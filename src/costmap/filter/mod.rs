@@ -29,13 +29,12 @@
 mod patch;
 mod window;
 
+use faer::Mat;
 use rayon::prelude::*;
 
 use self::patch::{AreaPatch, Scratch};
-pub(crate) use self::window::rk4_step_max;
-use self::window::window_prior;
+use self::window::{rk4_psi, rk4_step_max, window_prior};
 use super::approximator::{psi_at_steps, sensitivity_values, CostMapInput, CostMapOutput};
-use super::extended::propagate;
 use super::gramian::{area_rows, past_weights, quadrature};
 use super::map::{CostMap, CostMapError};
 use super::settings::{CostMapSettings, Measure};
@@ -163,7 +162,9 @@ fn horizon_filters(
     let (sub, h_q) = quadrature(settings);
     let steps = settings.steps;
     let times: Vec<f64> = (0..=steps * sub).map(|j| t + j as f64 * h_q).collect();
-    let psi_ol = propagate(model, prior.psi_w.as_ref(), t, &times);
+    // Ψ_ol(τ) from Ψ_w(t), stepped with the patches (the same operators and steps).
+    let mut psi_ol = prior.psi_w.clone();
+    let mut psi_ws = [Mat::zeros(0, 0), Mat::zeros(0, 0)];
     let mut ops = [model.operators(t), model.operators(t), model.operators(t)];
     let mut patches: Vec<AreaPatch> = areas
         .par_iter()
@@ -195,11 +196,12 @@ fn horizon_filters(
                     patches.par_iter_mut().for_each_init(Scratch::default, |s, area| {
                         area.advance([&ops[0], &ops[1], &ops[2]], h, s)
                     });
+                    rk4_psi([&ops[0], &ops[1], &ops[2]], &mut psi_ol, h, &mut psi_ws);
                 }
                 at += 1;
             }
             let w = if jj == 0 || jj == sub { 0.5 * h_q } else { h_q };
-            let psi = psi_ol[j].as_ref();
+            let psi = psi_ol.as_ref();
             patches
                 .par_iter_mut()
                 .for_each_init(Scratch::default, |s, area| area.observe(psi, w, s));

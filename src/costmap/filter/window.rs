@@ -30,7 +30,6 @@
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, Side};
 
-use super::super::extended::propagate;
 use super::super::gramian::past_weights;
 use super::super::map::CostMapError;
 use crate::estimation::Covariance;
@@ -61,6 +60,40 @@ pub(crate) fn rk4_step_max(ops: &Operators) -> f64 {
     }
 }
 
+/// One RK4 step of `Ψ̇ = A Ψ + B` (every column of `Ψ` is a leak rate's) of length `h`
+/// with the operators at its start, middle and end; `ws` holds two `n × N_θ` buffers.
+pub(crate) fn rk4_psi(ops: [&Operators; 3], psi: &mut Mat<f64>, h: f64, ws: &mut [Mat<f64>; 2]) {
+    let (n, p) = (psi.nrows(), psi.ncols());
+    for w in ws.iter_mut() {
+        if w.nrows() != n || w.ncols() != p {
+            *w = Mat::zeros(n, p);
+        }
+    }
+    let [k, arg] = ws;
+    let mut acc = psi.clone();
+    arg.copy_from(&*psi);
+    let stages = [(ops[0], 0.5, h / 6.0), (ops[1], 0.5, h / 3.0), (ops[1], 1.0, h / 3.0), (ops[2], 0.0, h / 6.0)];
+    for (o, next, w) in stages {
+        for c in 0..p {
+            let (xc, kc) = (arg.col_as_slice(c), k.col_as_slice_mut(c));
+            o.a.mul_vec(xc, kc);
+            for (ki, bi) in kc.iter_mut().zip(o.b.col_as_slice(c)) {
+                *ki += bi;
+            }
+        }
+        for c in 0..p {
+            let (kc, pc) = (k.col_as_slice(c), psi.col_as_slice(c));
+            for (ai, ki) in acc.col_as_slice_mut(c).iter_mut().zip(kc) {
+                *ai += w * ki;
+            }
+            for ((gi, pi), ki) in arg.col_as_slice_mut(c).iter_mut().zip(pc).zip(kc) {
+                *gi = pi + next * h * ki;
+            }
+        }
+    }
+    *psi = acc;
+}
+
 /// Run the filter of the module docs from `P₃(t₀) = p_z` over the samples in
 /// `[t₀, t]` and on to `t`.
 pub(crate) fn window_prior(
@@ -79,6 +112,7 @@ pub(crate) fn window_prior(
         info[(i, i)] = 1.0 / prior_theta_variance;
     }
     let mut ops = [model.operators(t0), model.operators(t0), model.operators(t0)];
+    let mut ws = [Mat::zeros(n, p), Mat::zeros(n, p)];
     let mut s = t0;
     let mut advance = |p_z: &mut Box<dyn Covariance>, psi_w: &mut Mat<f64>, s: &mut f64, to: f64| {
         let span = to - *s;
@@ -94,8 +128,8 @@ pub(crate) fn window_prior(
             model.update(a + 0.5 * h, &mut ops[1]);
             model.update(a + h, &mut ops[2]);
             p_z.predict([&ops[0], &ops[1], &ops[2]], 0.0, h);
+            rk4_psi([&ops[0], &ops[1], &ops[2]], psi_w, h, &mut ws);
         }
-        *psi_w = propagate(model, psi_w.as_ref(), *s, &[to]).pop().expect("one time");
         *s = to;
     };
     let mut rows: Vec<SensorRow> = Vec::new();
