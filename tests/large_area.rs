@@ -133,3 +133,19 @@ fn large_area_truth_integrates_thirty_minutes_non_negative_and_conservative() {
     assert!(worst_mass < 1e-9, "relative mass error {worst_mass}");
     assert!(hi > 1e-3, "the plumes exist");
 }
+
+/// The stretch goal's scale benchmark (`BENCHMARKS.md`): 200 × 200 at h = 50 m, eight
+/// UAVs, 40 × 40 planner areas; automatic choices take the localized `P₃` and the filter
+/// engine, and every UAV starts inside the domain.
+#[test]
+fn large_area_200_loads_at_its_scale() {
+    let s = Scenario::load(&shipped().join("large_area_200.toml")).unwrap();
+    assert_eq!((s.grid.nx, s.grid.ny, s.grid.h), (200, 200, 50.0));
+    assert_eq!((s.sources.len(), s.uavs.len()), (3, 8));
+    assert_eq!(s.costmap.areas(&s.grid()), (40, 40));
+    assert!(s.costmap.uses_filter(s.grid.nx * s.grid.ny));
+    let [lx, ly] = s.grid().extent();
+    for u in &s.uavs {
+        assert!(u.q0[0] > 0.0 && u.q0[0] < lx && u.q0[1] > 0.0 && u.q0[1] < ly, "{:?}", u.q0);
+    }
+}
