@@ -23,10 +23,10 @@
 //!
 //! This differs from the observer's own `P₃(t)` and `Ψ(t)` in what the paper's map
 //! assumes: no process noise over the horizon (`Q₃ = I` in (34)), unit measurement
-//! intensity instead of `R₃`, and a `Ψ` restarted at `t₀`. Taking the observer's instead
-//! ranked areas unlike the Gramian map on the paper run (median Spearman 0.73 for
-//! `log_det`): the sensitivity to `θ` accumulated since `t = 0` is not the one the
-//! horizon's prior sees.
+//! intensity instead of `R₃`, and a `Ψ` restarted at `t₀`. With the observer's prior
+//! instead (and the transport of `patch`), the map ranked areas less like the Gramian
+//! map on the paper run: median Spearman 0.96 for `log_det` and 0.93 for the θ trace,
+//! against 0.9993 and 0.9998 with this prior (`RESULTS.md`).
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, Side};
 
