@@ -228,3 +228,115 @@ impl AreaPatch {
         self.ld.push(-self.log_det);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costmap::Transition;
+    use crate::estimation::covariance::DenseCovariance;
+    use crate::sensing::{sensor_rows, SensorModel};
+    use faer::linalg::solvers::DenseSolveCore;
+    use rand::{Rng, SeedableRng};
+
+    /// A seeded symmetric positive definite `d × d` matrix.
+    fn spd(d: usize, rng: &mut rand_chacha::ChaCha8Rng) -> Mat<f64> {
+        let a = Mat::<f64>::from_fn(d, d, |_, _| rng.random::<f64>() - 0.5);
+        let mut s = &a * a.transpose();
+        for i in 0..d {
+            s[(i, i)] += 0.5;
+        }
+        s
+    }
+
+    /// A patch holding the whole grid against the batch formulas built directly from
+    /// `extended::Transition` (an independent RK4 of `Φ̃`): over one planner step of
+    /// two quadrature intervals, with rows `h = [w Φ(τ_j, t), w Ψ_j]`, noise
+    /// `R = diag(1/ω_j)`, `K = H Σ Hᵀ`: `log det(I + R⁻¹ K)` and
+    /// `tr(Σ_θ − (HΣ)_θᵀ (K + R)⁻¹ (HΣ)_θ)`. Both take one RK4 step of 0.5 s per
+    /// interval with the operators at the same times, so they differ by summation
+    /// order only: 1e-10 relative.
+    #[test]
+    fn whole_grid_patch_equals_the_batch_formulas() {
+        let s = crate::scenario::Scenario::paper();
+        let model = s.process_model();
+        let grid = model.grid;
+        let (n, p) = (model.n_states(), model.n_theta());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (pz, st) = (spd(n, &mut rng), spd(p, &mut rng));
+        let t = 10.0;
+        let times = [t, t + 0.5, t + 1.0];
+        let omega = [0.25, 0.5, 0.25];
+        let psis: Vec<Mat<f64>> = (0..3)
+            .map(|_| Mat::from_fn(n, p, |_, _| rng.random::<f64>() - 0.5))
+            .collect();
+        let mut rows = sensor_rows(&grid, SensorModel::FourRow, Some([240.0, 260.0]));
+        rows.retain(|r| r.len > 0);
+        let ops0 = model.operators(t);
+        let cov = DenseCovariance::from_matrix(pz.clone());
+        let mut area = AreaPatch::new(&grid, &rows, 8, &ops0, &cov, st.as_ref());
+        assert_eq!(area.len(), n, "radius 8 holds the 9 × 9 grid");
+        let mut scratch = Scratch::default();
+        for j in 0..3 {
+            if j > 0 {
+                let o = [
+                    model.operators(times[j - 1]),
+                    model.operators(times[j - 1] + 0.25),
+                    model.operators(times[j]),
+                ];
+                area.advance([&o[0], &o[1], &o[2]], 0.5, &mut scratch);
+            }
+            area.observe(psis[j].as_ref(), omega[j], &mut scratch);
+        }
+        area.record();
+
+        let phi = Transition::integrate(&model, t, &times);
+        let d = n + p;
+        let mut h = Vec::new();
+        let mut r_diag = Vec::new();
+        for j in 0..3 {
+            for row in &rows {
+                let mut v = vec![0.0; d];
+                for (i, w) in row.iter() {
+                    for c in 0..n {
+                        v[c] += w * phi.top[j][(i, c)];
+                    }
+                    for c in 0..p {
+                        v[n + c] += w * psis[j][(i, c)];
+                    }
+                }
+                h.push(v);
+                r_diag.push(1.0 / omega[j]);
+            }
+        }
+        let m = h.len();
+        let hm = Mat::<f64>::from_fn(m, d, |a, b| h[a][b]);
+        let mut sigma = Mat::<f64>::zeros(d, d);
+        for i in 0..n {
+            for j in 0..n {
+                sigma[(i, j)] = pz[(i, j)];
+            }
+        }
+        for a in 0..p {
+            for b in 0..p {
+                sigma[(n + a, n + b)] = st[(a, b)];
+            }
+        }
+        let hs = &hm * &sigma;
+        let mut kr = &hs * hm.transpose();
+        let mut log_r = 0.0;
+        for a in 0..m {
+            kr[(a, a)] += r_diag[a];
+            log_r += r_diag[a].ln();
+        }
+        let llt = kr.llt(faer::Side::Lower).unwrap();
+        let l = llt.L();
+        let log_det: f64 = (0..m).map(|a| 2.0 * l[(a, a)].ln()).sum::<f64>() - log_r;
+        let inv = llt.inverse();
+        let hs_t = hs.as_ref().submatrix(0, n, m, p).to_owned();
+        let post = &st - hs_t.transpose() * &inv * &hs_t;
+        let trace: f64 = (0..p).map(|c| post[(c, c)]).sum();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-10 * b.abs().max(1.0);
+        assert!(close(-area.ld[0], log_det), "{} vs {log_det}", -area.ld[0]);
+        assert!(close(area.tr[0], trace), "{} vs {trace}", area.tr[0]);
+    }
+}
