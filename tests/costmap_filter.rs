@@ -113,15 +113,39 @@ impl CostSource for Both {
             rec.default.push((m, spearman(g.values(), f.values())));
         }
         if self.calls % 4 == 0 {
-            let g = self.map(ctx, settings, CostEngine::Gramian, Measure::ThetaTraceLogDet, r0)?;
+            let g = self.map(
+                ctx,
+                settings,
+                CostEngine::Gramian,
+                Measure::ThetaTraceLogDet,
+                r0,
+            )?;
             for r in RADII {
-                let f = self.map(ctx, settings, CostEngine::Filter, Measure::ThetaTraceLogDet, r)?;
+                let f = self.map(
+                    ctx,
+                    settings,
+                    CostEngine::Filter,
+                    Measure::ThetaTraceLogDet,
+                    r,
+                )?;
                 rec.radii.push((r, spearman(g.values(), f.values())));
             }
             let whole = *RADII.last().unwrap();
             let (gt, ft) = (
-                self.map(ctx, settings, CostEngine::Gramian, Measure::ThetaPosteriorTrace, whole)?,
-                self.map(ctx, settings, CostEngine::Filter, Measure::ThetaPosteriorTrace, whole)?,
+                self.map(
+                    ctx,
+                    settings,
+                    CostEngine::Gramian,
+                    Measure::ThetaPosteriorTrace,
+                    whole,
+                )?,
+                self.map(
+                    ctx,
+                    settings,
+                    CostEngine::Filter,
+                    Measure::ThetaPosteriorTrace,
+                    whole,
+                )?,
             );
             let (gl, fl) = (
                 self.map(ctx, settings, CostEngine::Gramian, Measure::LogDet, whole)?,
@@ -135,7 +159,12 @@ impl CostSource for Both {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max)
                 / scale(gt.values());
-            let d: Vec<f64> = gl.values().iter().zip(fl.values()).map(|(a, b)| b - a).collect();
+            let d: Vec<f64> = gl
+                .values()
+                .iter()
+                .zip(fl.values())
+                .map(|(a, b)| b - a)
+                .collect();
             let spread = d.iter().copied().fold(f64::NEG_INFINITY, f64::max)
                 - d.iter().copied().fold(f64::INFINITY, f64::min);
             rec.exact_gaps = Some((tr_gap, spread / scale(gl.values())));
@@ -182,16 +211,27 @@ fn filter_map_ranks_like_the_gramian_map_on_the_paper_run() {
     let recs = out.lock().unwrap().clone();
     assert!(recs.len() >= 50, "{} maps", recs.len());
     for (i, m) in MEASURES.iter().enumerate() {
-        let rho: Vec<f64> = recs.iter().map(|r| r.default[i].1).filter(|r| r.is_finite()).collect();
+        let rho: Vec<f64> = recs
+            .iter()
+            .map(|r| r.default[i].1)
+            .filter(|r| r.is_finite())
+            .collect();
         let min = rho.iter().copied().fold(f64::INFINITY, f64::min);
         let med = median(rho.clone());
-        println!("{m:?}: {} maps, Spearman median {med:.4}, min {min:.4}", rho.len());
+        println!(
+            "{m:?}: {} maps, Spearman median {med:.4}, min {min:.4}",
+            rho.len()
+        );
         assert!(rho.len() >= recs.len() - 2, "{m:?}: constant maps");
         assert!(med >= 0.95, "{m:?}: median Spearman {med}");
     }
     let mut seq = Vec::new();
     for (j, r) in RADII.iter().enumerate() {
-        let rho: Vec<f64> = recs.iter().filter(|x| !x.radii.is_empty()).map(|x| x.radii[j].1).collect();
+        let rho: Vec<f64> = recs
+            .iter()
+            .filter(|x| !x.radii.is_empty())
+            .map(|x| x.radii[j].1)
+            .collect();
         seq.push(median(rho.clone()));
         println!(
             "theta_trace_log_det, filter_radius = {r}: {} maps, Spearman median {:.5}, min {:.5}",
@@ -202,7 +242,9 @@ fn filter_map_ranks_like_the_gramian_map_on_the_paper_run() {
     }
     assert!(*seq.last().unwrap() > 0.999, "whole grid: {seq:?}");
     let gaps: Vec<(f64, f64)> = recs.iter().filter_map(|r| r.exact_gaps).collect();
-    let (tr, ld) = gaps.iter().fold((0.0f64, 0.0f64), |a, g| (a.0.max(g.0), a.1.max(g.1)));
+    let (tr, ld) = gaps
+        .iter()
+        .fold((0.0f64, 0.0f64), |a, g| (a.0.max(g.0), a.1.max(g.1)));
     println!("whole-grid patch against the Gramian map: tr gap {tr:.2e}, log det spread {ld:.2e} (of the map's scale)");
     assert!(tr <= 1e-4 && ld <= 1e-4, "tr {tr:e}, log det {ld:e}");
 }

@@ -146,6 +146,10 @@ fn large_area_200_loads_at_its_scale() {
     assert!(s.costmap.uses_filter(s.grid.nx * s.grid.ny));
     let [lx, ly] = s.grid().extent();
     for u in &s.uavs {
-        assert!(u.q0[0] > 0.0 && u.q0[0] < lx && u.q0[1] > 0.0 && u.q0[1] < ly, "{:?}", u.q0);
+        assert!(
+            u.q0[0] > 0.0 && u.q0[0] < lx && u.q0[1] > 0.0 && u.q0[1] < ly,
+            "{:?}",
+            u.q0
+        );
     }
 }

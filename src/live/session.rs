@@ -40,9 +40,9 @@ use crate::planning::{PlannerSettings, RecedingPlanner};
 use crate::process::{Operators, ProcessModel};
 use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
-use crate::simulation::{horizon_prior, HorizonPrior};
 use crate::simulation::strategies::GramianCost;
 use crate::simulation::theta_info::add_theta_information;
+use crate::simulation::{horizon_prior, HorizonPrior};
 
 /// The session: registry, observer, planner and the outputs in memory.
 pub struct Session {

@@ -39,8 +39,8 @@ use super::gramian::{area_rows, past_weights, quadrature};
 use super::map::{CostMap, CostMapError};
 use super::settings::{CostMapSettings, Measure};
 use crate::estimation::covariance::{self, CovarianceChoice, DenseCovariance};
-use crate::estimation::DEFAULT_LOCALIZATION_RADIUS;
 use crate::estimation::Covariance;
+use crate::estimation::DEFAULT_LOCALIZATION_RADIUS;
 
 /// The cost map of `settings.measure` by the filter engine.
 pub(crate) fn cost_map(
@@ -107,7 +107,6 @@ pub(crate) fn cost_map(
     }
     Ok(CostMapOutput::of(map, t0, past_samples, None))
 }
-
 
 /// `P₃(t₀)` as the caller gave it (any representation, or the dense matrix of the
 /// Gramian engine), else `P₃(0) = p3_initial · I` in the representation `auto` picks.
@@ -193,9 +192,11 @@ fn horizon_filters(
                     model.update(a, &mut ops[0]);
                     model.update(a + 0.5 * h, &mut ops[1]);
                     model.update(a + h, &mut ops[2]);
-                    patches.par_iter_mut().for_each_init(Scratch::default, |s, area| {
-                        area.advance([&ops[0], &ops[1], &ops[2]], h, s)
-                    });
+                    patches
+                        .par_iter_mut()
+                        .for_each_init(Scratch::default, |s, area| {
+                            area.advance([&ops[0], &ops[1], &ops[2]], h, s)
+                        });
                     rk4_psi([&ops[0], &ops[1], &ops[2]], &mut psi_ol, h, &mut psi_ws);
                 }
                 at += 1;

@@ -168,13 +168,22 @@ impl AreaPatch {
                 *buf = Mat::zeros(m, m);
             }
         }
-        let stages = [(ops[0], 0.5, h / 6.0), (ops[1], 0.5, h / 3.0), (ops[1], 1.0, h / 3.0), (ops[2], 0.0, h / 6.0)];
+        let stages = [
+            (ops[0], 0.5, h / 6.0),
+            (ops[1], 0.5, h / 3.0),
+            (ops[1], 1.0, h / 3.0),
+            (ops[2], 0.0, h / 6.0),
+        ];
         s.acc.copy_from(&self.phi);
         s.arg.copy_from(&self.phi);
         for (o, next, w) in stages {
             self.rhs(o, &s.arg, &mut s.k);
             for c in 0..m {
-                let (kc, ac, pc) = (s.k.col_as_slice(c), s.acc.col_as_slice_mut(c), self.phi.col_as_slice(c));
+                let (kc, ac, pc) = (
+                    s.k.col_as_slice(c),
+                    s.acc.col_as_slice_mut(c),
+                    self.phi.col_as_slice(c),
+                );
                 for i in 0..m {
                     ac[i] += w * kc[i];
                 }
@@ -224,7 +233,8 @@ impl AreaPatch {
     pub fn record(&mut self) {
         let m = self.len();
         let p = self.sigma.nrows() - m;
-        self.tr.push((0..p).map(|c| self.sigma[(m + c, m + c)]).sum());
+        self.tr
+            .push((0..p).map(|c| self.sigma[(m + c, m + c)]).sum());
         self.ld.push(-self.log_det);
     }
 }

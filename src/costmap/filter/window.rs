@@ -51,7 +51,12 @@ pub(crate) struct WindowPrior {
 pub(crate) fn rk4_step_max(ops: &Operators) -> f64 {
     let a = &ops.a;
     let rho = (0..a.nrows)
-        .map(|i| a.values[a.indptr[i]..a.indptr[i + 1]].iter().map(|v| v.abs()).sum::<f64>())
+        .map(|i| {
+            a.values[a.indptr[i]..a.indptr[i + 1]]
+                .iter()
+                .map(|v| v.abs())
+                .sum::<f64>()
+        })
         .fold(0.0f64, f64::max);
     if rho > 0.0 {
         0.25 / rho
@@ -72,7 +77,12 @@ pub(crate) fn rk4_psi(ops: [&Operators; 3], psi: &mut Mat<f64>, h: f64, ws: &mut
     let [k, arg] = ws;
     let mut acc = psi.clone();
     arg.copy_from(&*psi);
-    let stages = [(ops[0], 0.5, h / 6.0), (ops[1], 0.5, h / 3.0), (ops[1], 1.0, h / 3.0), (ops[2], 0.0, h / 6.0)];
+    let stages = [
+        (ops[0], 0.5, h / 6.0),
+        (ops[1], 0.5, h / 3.0),
+        (ops[1], 1.0, h / 3.0),
+        (ops[2], 0.0, h / 6.0),
+    ];
     for (o, next, w) in stages {
         for c in 0..p {
             let (xc, kc) = (arg.col_as_slice(c), k.col_as_slice_mut(c));
@@ -111,31 +121,40 @@ pub(crate) fn window_prior(
     for i in 0..p {
         info[(i, i)] = 1.0 / prior_theta_variance;
     }
-    let mut ops = [model.operators(t0), model.operators(t0), model.operators(t0)];
+    let mut ops = [
+        model.operators(t0),
+        model.operators(t0),
+        model.operators(t0),
+    ];
     let mut ws = [Mat::zeros(n, p), Mat::zeros(n, p)];
     let mut s = t0;
-    let mut advance = |p_z: &mut Box<dyn Covariance>, psi_w: &mut Mat<f64>, s: &mut f64, to: f64| {
-        let span = to - *s;
-        if span <= 1e-12 {
-            return;
-        }
-        model.update(*s, &mut ops[0]);
-        let steps = (span / rk4_step_max(&ops[0]) - 1e-9).ceil().max(1.0) as usize;
-        let h = span / steps as f64;
-        for k in 0..steps {
-            let a = *s + k as f64 * h;
-            model.update(a, &mut ops[0]);
-            model.update(a + 0.5 * h, &mut ops[1]);
-            model.update(a + h, &mut ops[2]);
-            p_z.predict([&ops[0], &ops[1], &ops[2]], 0.0, h);
-            rk4_psi([&ops[0], &ops[1], &ops[2]], psi_w, h, &mut ws);
-        }
-        *s = to;
-    };
+    let mut advance =
+        |p_z: &mut Box<dyn Covariance>, psi_w: &mut Mat<f64>, s: &mut f64, to: f64| {
+            let span = to - *s;
+            if span <= 1e-12 {
+                return;
+            }
+            model.update(*s, &mut ops[0]);
+            let steps = (span / rk4_step_max(&ops[0]) - 1e-9).ceil().max(1.0) as usize;
+            let h = span / steps as f64;
+            for k in 0..steps {
+                let a = *s + k as f64 * h;
+                model.update(a, &mut ops[0]);
+                model.update(a + 0.5 * h, &mut ops[1]);
+                model.update(a + h, &mut ops[2]);
+                p_z.predict([&ops[0], &ops[1], &ops[2]], 0.0, h);
+                rk4_psi([&ops[0], &ops[1], &ops[2]], psi_w, h, &mut ws);
+            }
+            *s = to;
+        };
     let mut rows: Vec<SensorRow> = Vec::new();
     for (i, tau, w) in past_weights(samples, t0, t) {
         let c = &samples[i].1;
-        assert_eq!(c.ncols, n, "past sample {i}: C has {} columns, the model {n} states", c.ncols);
+        assert_eq!(
+            c.ncols, n,
+            "past sample {i}: C has {} columns, the model {n} states",
+            c.ncols
+        );
         advance(&mut p_z, &mut psi_w, &mut s, tau);
         rows.clear();
         rows.extend(c.rows.iter().filter(|r| r.len > 0).copied());
@@ -172,7 +191,11 @@ pub(crate) fn window_prior(
     advance(&mut p_z, &mut psi_w, &mut s, t);
     let sigma_theta = info
         .llt(Side::Lower)
-        .map_err(|e| CostMapError::Input(format!("the leak rates' information is not positive definite ({e:?})")))?
+        .map_err(|e| {
+            CostMapError::Input(format!(
+                "the leak rates' information is not positive definite ({e:?})"
+            ))
+        })?
         .inverse();
     Ok(WindowPrior {
         p_z,
