@@ -15,7 +15,7 @@
 //! `log det M₀` is the same for every area and step, so after the map's `[0, 1]`
 //! normalisation only the second terms rank areas. Both are what a Kalman filter on the
 //! predicted measurements computes, one scalar row at a time. The engine has two
-//! stages, each `O(n)` in memory beyond `P₃`'s own representation:
+//! stages, `O(n)` in memory beyond `P₃`'s own representation and the patches' `m × m`:
 //!
 //! 1. [`window`]: `Σ` itself, as the filter of the noise-free extended system run from
 //!    `P₃(t₀)` through the past samples, in the two-stage form `(P_z, Ψ_w, Σ_θ)`. With a
@@ -163,7 +163,7 @@ fn horizon_filters(
     let times: Vec<f64> = (0..=steps * sub).map(|j| t + j as f64 * h_q).collect();
     // Ψ_ol(τ) from Ψ_w(t), stepped with the patches (the same operators and steps).
     let mut psi_ol = prior.psi_w.clone();
-    let mut psi_ws = [Mat::zeros(0, 0), Mat::zeros(0, 0)];
+    let mut psi_ws = [Mat::zeros(0, 0), Mat::zeros(0, 0), Mat::zeros(0, 0)];
     let mut ops = [model.operators(t), model.operators(t), model.operators(t)];
     let mut patches: Vec<AreaPatch> = areas
         .par_iter()

@@ -66,16 +66,16 @@ pub(crate) fn rk4_step_max(ops: &Operators) -> f64 {
 }
 
 /// One RK4 step of `Ψ̇ = A Ψ + B` (every column of `Ψ` is a leak rate's) of length `h`
-/// with the operators at its start, middle and end; `ws` holds two `n × N_θ` buffers.
-pub(crate) fn rk4_psi(ops: [&Operators; 3], psi: &mut Mat<f64>, h: f64, ws: &mut [Mat<f64>; 2]) {
+/// with the operators at its start, middle and end; `ws` holds three `n × N_θ` buffers.
+pub(crate) fn rk4_psi(ops: [&Operators; 3], psi: &mut Mat<f64>, h: f64, ws: &mut [Mat<f64>; 3]) {
     let (n, p) = (psi.nrows(), psi.ncols());
     for w in ws.iter_mut() {
         if w.nrows() != n || w.ncols() != p {
             *w = Mat::zeros(n, p);
         }
     }
-    let [k, arg] = ws;
-    let mut acc = psi.clone();
+    let [k, arg, acc] = ws;
+    acc.copy_from(&*psi);
     arg.copy_from(&*psi);
     let stages = [
         (ops[0], 0.5, h / 6.0),
@@ -101,7 +101,7 @@ pub(crate) fn rk4_psi(ops: [&Operators; 3], psi: &mut Mat<f64>, h: f64, ws: &mut
             }
         }
     }
-    *psi = acc;
+    psi.copy_from(&*acc);
 }
 
 /// Run the filter of the module docs from `P₃(t₀) = p_z` over the samples in
@@ -126,7 +126,7 @@ pub(crate) fn window_prior(
         model.operators(t0),
         model.operators(t0),
     ];
-    let mut ws = [Mat::zeros(n, p), Mat::zeros(n, p)];
+    let mut ws = [Mat::zeros(n, p), Mat::zeros(n, p), Mat::zeros(n, p)];
     let mut s = t0;
     let mut advance =
         |p_z: &mut Box<dyn Covariance>, psi_w: &mut Mat<f64>, s: &mut f64, to: f64| {
