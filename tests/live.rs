@@ -558,8 +558,12 @@ fn guided_targets_reach_the_vehicles() {
         let s = short("", "guided");
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("run");
+        // At the accuracy test's speed: at 10× a plan's wall latency (0.1–0.35 s) is
+        // 1–3.5 s of vehicle time, in which a UAV at 13–15 m/s flies its old target
+        // and can end 40–55 m from the new one (two full-suite runs here); the
+        // assertion below is about following targets, not about that latency.
         let opts = FlySimOptions {
-            speed: SPEED,
+            speed: ACCURACY_SPEED,
             ardupilot_home: ardupilot,
             ..Default::default()
         };
