@@ -44,7 +44,7 @@ fn full_rhs(s: &ObserverSettings, x: &[f64], out: &mut [f64]) {
     let p = [[x[7], x[8]], [x[9], x[10]]];
     let y = c[0];
     // L = P Cᵀ / r, C = e₀ᵀ
-    let l = [p[0][0] / s.r, p[1][0] / s.r];
+    let l = [p[0][0] / s.r(), p[1][0] / s.r()];
     let acl = |v: [f64; 2]| -> [f64; 2] {
         let av = [
             a[0][0] * v[0] + a[0][1] * v[1],
@@ -66,7 +66,7 @@ fn full_rhs(s: &ObserverSettings, x: &[f64], out: &mut [f64]) {
             let ap = a[i][0] * p[0][j] + a[i][1] * p[1][j];
             let pa = p[i][0] * a[j][0] + p[i][1] * a[j][1];
             let q = if i == j { s.q } else { 0.0 };
-            out[7 + 2 * i + j] = ap + pa + q - p[i][0] * p[0][j] / s.r;
+            out[7 + 2 * i + j] = ap + pa + q - p[i][0] * p[0][j] / s.r();
         }
     }
 }

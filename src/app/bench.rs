@@ -143,8 +143,13 @@ pub fn bench_sweep(
             let q: Vec<[f64; 2]> = s.uavs.iter().map(|u| u.q0).collect();
             let cm = MeasurementMatrix::new(&model.grid, s.sensing.model, &q, None);
             let y = vec![0.01; cm.nrows()];
-            let mut obs =
-                AdaptiveObserver::on_grid(&s.observer, &model.grid, theta.len(), cm.nrows(), 0.0);
+            let mut obs = AdaptiveObserver::on_grid(
+                &s.observer_settings(),
+                &model.grid,
+                theta.len(),
+                cm.nrows(),
+                0.0,
+            );
             let covariance = obs.p3.label();
             let filter = s.costmap.uses_filter(n);
             let observer_step = time(repeats.max(5), || {

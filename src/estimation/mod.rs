@@ -3,7 +3,8 @@
 pub mod covariance;
 mod observer;
 mod settings;
+pub mod two_stage;
 
 pub use covariance::{Covariance, CovarianceChoice};
 pub use observer::{AdaptiveObserver, ObserverError};
-pub use settings::{ObserverSettings, DEFAULT_LOCALIZATION_RADIUS};
+pub use settings::{ObserverSettings, ThetaUpdate, DEFAULT_LOCALIZATION_RADIUS, TABLE_III_R};

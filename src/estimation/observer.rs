@@ -35,13 +35,24 @@
 //!   `b = γ (CΨ)ᵀ(y − C ẑ)` frozen, solved exactly in the eigenbasis of `G`:
 //!   `u_i ← e^{−λ_i τ} u_i + τ φ₁(−λ_i τ) β_i`, `φ₁(x) = (eˣ − 1)/x`.
 //!
+//! # The Kalman θ update (`observer.theta_update = "kalman"`)
+//! `ℳ_θ(τ)` is replaced by the exact information update of the two-stage filter
+//! (`two_stage`): with the z-residual `e = y − C ẑ`, `H = C Ψ` and
+//! `S = C P₃ Cᵀ + R/τ` taken before `ℳ_z(τ)` of the same readings, `Λ ← Λ + Hᵀ S⁻¹ H`,
+//! `θ̂ ← θ̂ + Λ⁻¹ Hᵀ S⁻¹ (e − H θ̂)`, then `ℳ_z(τ)` with the same `S`. Each half step is
+//! thus `ℳ_z(h/2) ∘ ℳ_θ(h/2)` (θ first); a reading used in two halves of `R/(h/2)` is
+//! one reading of `R/h` in information. `R` may be per row:
+//! `R_k = r + ρ² ŷ_k² dt` with `ŷ_k = C_k ĉ` and `ρ = noise_relative` (a sensor whose
+//! noise grows with the signal). Under `gradient` the paper's scheme is unchanged.
+//!
 //! A UAV outside the domain or a dropped sample is a zero row of `C`; zero rows are
 //! skipped, so the observer runs on what it has. After construction a step allocates
 //! only the small `m × m` and `N_θ × N_θ` factorisations.
 use faer::{Mat, Side};
 
 use super::covariance::{self, Covariance, DenseCovariance};
-use super::ObserverSettings;
+use super::two_stage::ThetaFilter;
+use super::{ObserverSettings, ThetaUpdate};
 use crate::grid::Grid;
 use crate::process::Operators;
 use crate::sensing::{MeasurementMatrix, SensorRow};
@@ -71,6 +82,10 @@ pub struct AdaptiveObserver {
     pub theta_hat: Vec<f64>,
     /// `P₃` (34): dense (`n × n`) or localized, `observer.covariance`.
     pub p3: Box<dyn Covariance>,
+    /// `Λ = Σ_θ⁻¹` under `theta_update = "kalman"` (`two_stage`).
+    pub theta_filter: Option<ThetaFilter>,
+    /// `ρ`: the relative part of each reading's noise under `kalman` (module docs).
+    pub noise_relative: f64,
     ws: Workspace,
     steps: usize,
 }
@@ -88,6 +103,8 @@ struct Workspace {
     k: Mat<f64>,
     innov: Vec<f64>,
     cpsi: Mat<f64>,
+    /// Per active row: `R_k / τ`.
+    rvar: Vec<f64>,
 }
 
 impl AdaptiveObserver {
@@ -145,7 +162,10 @@ impl AdaptiveObserver {
             k: Mat::zeros(n, max_rows),
             innov: vec![0.0; max_rows],
             cpsi: Mat::zeros(max_rows, n_theta),
+            rvar: vec![0.0; max_rows],
         };
+        let theta_filter = (settings.theta_update == ThetaUpdate::Kalman)
+            .then(|| ThetaFilter::new(n_theta, settings.theta_prior_std.unwrap_or(1.0)));
         Self {
             settings: settings.clone(),
             t: t0,
@@ -153,6 +173,8 @@ impl AdaptiveObserver {
             psi: Mat::zeros(n, n_theta),
             theta_hat,
             p3,
+            theta_filter,
+            noise_relative: 0.0,
             ws,
             steps: 0,
         }
@@ -195,13 +217,21 @@ impl AdaptiveObserver {
         meas0: (&MeasurementMatrix, &[f64]),
         meas1: (&MeasurementMatrix, &[f64]),
     ) -> Result<(), ObserverError> {
-        // ℳ_θ(h/2) ℳ_z(h/2) 𝒜(h) ℳ_z(h/2) ℳ_θ(h/2), applied right to left in time.
-        self.update_theta(meas0.0, meas0.1, 0.5 * h)?;
-        self.update_z(meas0.0, meas0.1, 0.5 * h)?;
-        self.predict(ops, cov_ops, h);
-        self.t += h;
-        self.update_z(meas1.0, meas1.1, 0.5 * h)?;
-        self.update_theta(meas1.0, meas1.1, 0.5 * h)?;
+        if self.theta_filter.is_some() {
+            // (ℳ_z ℳ_θ)(h/2) 𝒜(h) (ℳ_z ℳ_θ)(h/2): θ first at each reading (module docs).
+            self.update_joint(meas0.0, meas0.1, 0.5 * h)?;
+            self.predict(ops, cov_ops, h);
+            self.t += h;
+            self.update_joint(meas1.0, meas1.1, 0.5 * h)?;
+        } else {
+            // ℳ_θ(h/2) ℳ_z(h/2) 𝒜(h) ℳ_z(h/2) ℳ_θ(h/2), applied right to left in time.
+            self.update_theta(meas0.0, meas0.1, 0.5 * h)?;
+            self.update_z(meas0.0, meas0.1, 0.5 * h)?;
+            self.predict(ops, cov_ops, h);
+            self.t += h;
+            self.update_z(meas1.0, meas1.1, 0.5 * h)?;
+            self.update_theta(meas1.0, meas1.1, 0.5 * h)?;
+        }
         self.steps += 1;
         if !self.theta_hat.iter().all(|v| v.is_finite()) {
             return Err(ObserverError::NonFinite {
@@ -283,7 +313,7 @@ impl AdaptiveObserver {
             }
         }
         // k_P = A P + (A P)ᵀ + Q
-        self.p3.predict(cov_ops, self.settings.q, h);
+        self.p3.predict(cov_ops, self.settings.q(), h);
     }
 
     /// `ℳ_z(τ)`: the exact measurement flow of `ẑ`, `Ψ`, `P₃` (a Kalman update with
@@ -295,6 +325,60 @@ impl AdaptiveObserver {
         y: &[f64],
         tau: f64,
     ) -> Result<(), ObserverError> {
+        match self.prepare(c, y, tau, false)? {
+            Some(llt) => {
+                self.apply_z(&llt);
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// `ℳ_z(τ) ∘ ℳ_θ(τ)` under `kalman`: the θ update of `two_stage` with the
+    /// z-residual, `H = CΨ` and `S` before `ℳ_z(τ)`, then `ℳ_z(τ)` with the same `S`.
+    #[track_caller]
+    fn update_joint(
+        &mut self,
+        c: &MeasurementMatrix,
+        y: &[f64],
+        tau: f64,
+    ) -> Result<(), ObserverError> {
+        let Some(llt) = self.prepare(c, y, tau, true)? else {
+            return Ok(());
+        };
+        let m = self.ws.rows.len();
+        let p = self.theta_hat.len();
+        for (k, r) in self.ws.rows.iter().enumerate() {
+            for j in 0..p {
+                self.ws.cpsi[(k, j)] = r.iter().map(|(l, w)| w * self.psi[(l, j)]).sum();
+            }
+        }
+        if let Some(f) = self.theta_filter.as_mut() {
+            f.update(
+                &mut self.theta_hat,
+                &self.ws.innov[..m],
+                self.ws.cpsi.as_ref().subrows(0, m),
+                &llt,
+            )
+            .map_err(|_| ObserverError::NotPositiveDefinite {
+                t: self.t,
+                lambda_min: f64::NAN,
+            })?;
+        }
+        self.apply_z(&llt);
+        Ok(())
+    }
+
+    /// The active rows of `(C, y)`, the z-residual `y − C ẑ`, `P Cᵀ` and the factor of
+    /// `S = C P Cᵀ + R/τ` (per row under `kalman`, `per_row`); `None` without a row.
+    #[track_caller]
+    fn prepare(
+        &mut self,
+        c: &MeasurementMatrix,
+        y: &[f64],
+        tau: f64,
+        per_row: bool,
+    ) -> Result<Option<faer::linalg::solvers::Llt<f64>>, ObserverError> {
         let n = self.n();
         assert_eq!(
             c.ncols, n,
@@ -308,19 +392,36 @@ impl AdaptiveObserver {
             y.len(),
             c.nrows()
         );
-        let p = self.theta_hat.len();
         let ws = &mut self.ws;
         ws.rows.clear();
         ws.innov.clear();
-        for (r, &yr) in c.rows.iter().zip(y) {
-            if r.len > 0 && ws.rows.len() < ws.pct.ncols() {
-                ws.rows.push(*r);
+        ws.rvar.clear();
+        let r = self.settings.r();
+        let rel2 = self.noise_relative * self.noise_relative * self.settings.dt;
+        for (row, &yr) in c.rows.iter().zip(y) {
+            if row.len > 0 && ws.rows.len() < ws.pct.ncols() {
+                ws.rows.push(*row);
                 ws.innov.push(yr);
+                let mut rk = r;
+                if per_row && rel2 > 0.0 {
+                    // ŷ_k = C_k ĉ, ĉ = ẑ + Ψ θ̂.
+                    let yhat: f64 = row
+                        .iter()
+                        .map(|(l, w)| {
+                            w * (self.z_hat[l]
+                                + (0..self.theta_hat.len())
+                                    .map(|j| self.psi[(l, j)] * self.theta_hat[j])
+                                    .sum::<f64>())
+                        })
+                        .sum();
+                    rk += rel2 * yhat * yhat;
+                }
+                ws.rvar.push(rk / tau);
             }
         }
         let m = ws.rows.len();
         if m == 0 || tau <= 0.0 {
-            return Ok(());
+            return Ok(None);
         }
         // P Cᵀ (n × m) and S = C P Cᵀ + (R/τ) I.
         self.p3
@@ -330,7 +431,7 @@ impl AdaptiveObserver {
             for b in 0..m {
                 s[(a, b)] = ra.iter().map(|(j, w)| w * ws.pct[(j, b)]).sum();
             }
-            s[(a, a)] += self.settings.r / tau;
+            s[(a, a)] += ws.rvar[a];
         }
         // Innovation y − C ẑ.
         for (k, r) in ws.rows.iter().enumerate() {
@@ -342,6 +443,16 @@ impl AdaptiveObserver {
                 t: self.t,
                 lambda_min: f64::NAN,
             })?;
+        Ok(Some(llt))
+    }
+
+    /// `ẑ ← ẑ + K e`, `Ψ ← Ψ − K C Ψ`, `P ← P − K S Kᵀ` with `K = P Cᵀ S⁻¹`, for the
+    /// rows, residual and `P Cᵀ` of [`Self::prepare`].
+    fn apply_z(&mut self, llt: &faer::linalg::solvers::Llt<f64>) {
+        let n = self.n();
+        let p = self.theta_hat.len();
+        let ws = &mut self.ws;
+        let m = ws.rows.len();
         // K = P Cᵀ S⁻¹, by solving S Kᵀ = (P Cᵀ)ᵀ.
         let mut kt = ws.kt.as_mut().submatrix_mut(0, 0, m, n);
         for i in 0..n {
@@ -377,7 +488,11 @@ impl AdaptiveObserver {
             ws.pct.as_ref().subcols(0, m),
             &ws.rows,
         );
-        Ok(())
+    }
+
+    /// `σ(θ̂)` under `kalman`: `sqrt(diag Σ_θ)`; `None` under `gradient`.
+    pub fn theta_std(&self) -> Option<Vec<f64>> {
+        self.theta_filter.as_ref().map(|f| f.std())
     }
 
     /// `ℳ_θ(τ)`: `θ̂̇ = b − G θ̂`, `G = γ (CΨ)ᵀ(CΨ)`, `b = γ (CΨ)ᵀ(y − C ẑ)`, exactly.

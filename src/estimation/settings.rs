@@ -4,17 +4,53 @@ use serde::{Deserialize, Serialize};
 
 use super::covariance::CovarianceChoice;
 
+/// How `θ̂` learns from the readings.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ThetaUpdate {
+    /// The paper's adaptive law (24): `θ̂̇ = γ (CΨ)ᵀ(y − C ẑ − C Ψ θ̂)`, a gradient law
+    /// with the fixed gain `γ`. Its time constant scales with `1/‖CΨ‖²`, so its answer
+    /// changes with the units of `c` and `θ`.
+    #[default]
+    Gradient,
+    /// The two-stage (bias-separated) Kalman filter of the augmented system
+    /// `(z, θ)` (`estimation::two_stage`): the gain `Σ_θ (CΨ)ᵀ S⁻¹`,
+    /// `S = C P₃ Cᵀ + R₃`. Invariant to the units when `R₃`, `Q₃`, `P₃(0)` and the θ
+    /// prior are in them.
+    Kalman,
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverSettings {
-    /// `P₃(0) = p3_initial · I` (Table III: 100).
+    /// `P₃(0) = p3_initial · I` (Table III: 100), in the unit of `c` squared (the
+    /// variance of each node's `z(0)`).
     pub p3_initial: f64,
-    /// `Q₃ = q · I` in (34) (Table III: 1).
+    /// `Q₃ = q · I` in (34) (Table III: 1), in the unit of `c` squared per s (a
+    /// continuous-time intensity). Replaced by `model_error²` when that is set.
     pub q: f64,
-    /// `R₃ = r · I` in (33)–(34) (Table III: 1).
-    pub r: f64,
-    /// `γ = gamma · I` in (24) (Section IV: 1).
+    /// `σ_q`, the model error of (1) as a random walk of each node's `c`, in the unit of
+    /// `c` per √s: `Q₃ = σ_q² I`. A physical statement (how fast the field may depart
+    /// from the forecast model) that replaces the literal `q`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_error: Option<f64>,
+    /// `R₃ = r · I` in (33)–(34) (Table III: 1), in the unit of `c` squared times s
+    /// (the intensity of a reading every observer step: `R₃ = σ² · dt` for a sensor of
+    /// standard deviation `σ`). Left out: Table III's 1 under `gradient`, and under
+    /// `kalman` the sensor's own, `R₃ = sensing.noise_std² · dt` (`Scenario::load`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub r: Option<f64>,
+    /// `γ = gamma · I` in (24) (Section IV: 1), under `theta_update = "gradient"`.
     pub gamma: f64,
+    /// How θ̂ learns: `gradient` (the paper's (24), the default, so that a file that
+    /// says nothing is the paper's observer, whose `q`, `r` and `p3_initial` are
+    /// Table III's literals) or `kalman` (the scale-invariant two-stage filter, for
+    /// physical units and real-size areas).
+    pub theta_update: ThetaUpdate,
+    /// `σ_θ(0)`: the prior standard deviation of each leak rate under `kalman`, g s⁻¹
+    /// (`Σ_θ(0) = σ_θ(0)² I`). Left out: `sqrt(costmap.prior_theta_variance)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theta_prior_std: Option<f64>,
     /// `θ̂(0)` in g s⁻¹ (Table III: 0); empty means all zero.
     pub theta_initial: Vec<f64>,
     /// Observer step in s. The scheme (`estimation::observer`) treats the stiff
@@ -39,8 +75,11 @@ impl Default for ObserverSettings {
         Self {
             p3_initial: 100.0,
             q: 1.0,
-            r: 1.0,
+            model_error: None,
+            r: None,
             gamma: 1.0,
+            theta_update: ThetaUpdate::Gradient,
+            theta_prior_std: None,
             theta_initial: Vec::new(),
             dt: 0.1,
             covariance: CovarianceChoice::Auto,
@@ -49,15 +88,32 @@ impl Default for ObserverSettings {
     }
 }
 
+/// Table III's `R₃ = I`: the intensity a file that leaves out `r` gets under
+/// `gradient`.
+pub const TABLE_III_R: f64 = 1.0;
+
 impl ObserverSettings {
+    /// `R₃` of (33)–(34): `r`, or Table III's 1 when it is left out (the loader fills
+    /// it from the sensor under `kalman`).
+    pub fn r(&self) -> f64 {
+        self.r.unwrap_or(TABLE_III_R)
+    }
+
+    /// `Q₃` of (34): `model_error²` when set, else `q`.
+    pub fn q(&self) -> f64 {
+        self.model_error.map_or(self.q, |s| s * s)
+    }
+
     /// `Err((key, reason))` for the first bad field.
     pub fn validate(&self) -> Result<(), (String, String)> {
         for (k, v) in [
             ("p3_initial", self.p3_initial),
             ("q", self.q),
-            ("r", self.r),
+            ("r", self.r()),
             ("gamma", self.gamma),
             ("dt", self.dt),
+            ("model_error", self.model_error.unwrap_or(1.0)),
+            ("theta_prior_std", self.theta_prior_std.unwrap_or(1.0)),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err((
@@ -65,6 +121,19 @@ impl ObserverSettings {
                     format!(
                         "must be positive and finite (a positive-definite multiple of I), got {v}"
                     ),
+                ));
+            }
+        }
+        // The squares of the standard deviations must stay representable (and P₃'s
+        // products with them): 1e150² = 1e300 is the largest f64 order of magnitude.
+        for (k, v) in [
+            ("model_error", self.model_error),
+            ("theta_prior_std", self.theta_prior_std),
+        ] {
+            if v.is_some_and(|v| v > 1e150) {
+                return Err((
+                    k.into(),
+                    format!("must be at most 1e150 (its square must stay finite), got {v:?}"),
                 ));
             }
         }

@@ -20,7 +20,6 @@ use crate::costmap::Area;
 use crate::io::mission::{write_qgc_plan, UavMission};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
-use crate::simulation::theta_info::theta_std_of;
 
 /// The outputs in memory.
 pub struct Outputs {
@@ -108,7 +107,7 @@ impl Session {
     pub(super) fn record_row(&mut self, t: f64) {
         let t = (t * 1e9).round() / 1e9;
         let mut row = format!("{t}");
-        for th in &self.obs.theta_hat {
+        for th in &self.asm.observer().theta_hat {
             let _ = write!(row, ",{th:e}");
         }
         let mut readings = 0;
@@ -125,8 +124,8 @@ impl Session {
         }
         let _ = writeln!(row, ",{readings}");
         self.out.timeseries.push_str(&row);
-        let mut chat = vec![0.0; self.obs.n()];
-        self.obs.c_hat(&mut chat);
+        let mut chat = vec![0.0; self.asm.observer().n()];
+        self.asm.observer().c_hat(&mut chat);
         let mut e = format!("{t}");
         for c in &chat {
             let _ = write!(e, ",{c:e}");
@@ -136,8 +135,8 @@ impl Session {
         let every = self.out.estimates.every_s;
         let n_rec = self.out.estimates.times.len();
         if t >= n_rec as f64 * every - 1e-9 {
-            let mut var = vec![0.0; self.obs.n()];
-            self.obs.variance(&mut var);
+            let mut var = vec![0.0; self.asm.observer().n()];
+            self.asm.observer().variance(&mut var);
             self.out.fields.frames.push(FieldFrame {
                 t,
                 estimate: chat.clone(),
@@ -152,13 +151,20 @@ impl Session {
         let st = &mut self.out.fields.steps;
         st.t.push(t);
         st.theta_std.push(
-            theta_std_of(&self.theta_info)
+            self.asm
+                .theta_std()
                 .into_iter()
                 .map(|v| Some(v).filter(|v| v.is_finite()))
                 .collect(),
         );
-        st.sources
-            .push(self.model.sources.iter().map(|x| x.position(t)).collect());
+        st.sources.push(
+            self.asm
+                .model()
+                .sources
+                .iter()
+                .map(|x| x.position(t))
+                .collect(),
+        );
         // New rows: the driver writes them (at most every `write_every_s`), so a
         // map of the running mission moves between replans.
         self.dirty = true;
@@ -200,7 +206,7 @@ impl Session {
             "counters": self.counters,
             "lost_now": lost,
             "last_delivered_plan": delivered,
-            "observer_t": self.k_obs as f64 * self.dt,
+            "observer_t": self.asm.t(),
             "observer_error": self.observer_error.as_ref().map(|e| e.to_string()),
             "finished": self.finished,
         });

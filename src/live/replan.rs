@@ -25,7 +25,6 @@ use crate::planning::{
     planner_for, PlanOutcome, PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings,
 };
 use crate::simulation::strategies::CostSource;
-use crate::simulation::PlanContext;
 use crate::vehicle::UavState;
 
 /// Recorded solves: written in a live run, read in a replay.
@@ -155,28 +154,11 @@ impl Session {
             self.decision(json!({"plan": j, "t": t, "skipped": "no vehicle with a position"}));
             return;
         }
-        let t0 = (t - self.s.costmap.t_past).max(0.0);
-        let past: Vec<_> = self
-            .past
-            .iter()
-            .filter(|(a, _)| *a >= t0 - 1e-9)
-            .cloned()
-            .collect();
         let uavs: Vec<UavState> = active
             .iter()
             .map(|(_, q)| UavState { q: *q, r: [0.0; 2] })
             .collect();
-        let ctx = PlanContext {
-            t,
-            model: &self.model,
-            uavs: &uavs,
-            references: &[],
-            past: &past,
-            prior_p3: self.p3_hist.front().and_then(|(_, m)| m.dense.as_ref()),
-            prior_cov: self.p3_hist.front().and_then(|(_, m)| m.cov.as_deref()),
-            p3: &*self.obs.p3,
-            psi: &self.obs.psi,
-        };
+        let ctx = self.asm.plan_context(t, &uavs, &[]);
         let cost = match self.cost.cost(&ctx, &self.s.costmap) {
             Ok((c, _)) => c,
             Err(e) => {

@@ -19,10 +19,8 @@
 //!
 //! **Planning.** At every `t = j D_t` the cost map (35)–(41) and the receding-horizon
 //! plan (42) over `N_H` steps for the UAVs that are not lost ([`super::replan`]).
-use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
-use faer::Mat;
 use mavlink::dialects::ardupilotmega::{MavAutopilot, MavMessage};
 use serde_json::json;
 
@@ -33,16 +31,14 @@ use super::outputs::Outputs;
 use super::registry::{Counters, Fix, UploadKind, Vehicle};
 use super::replan::{Oracle, OraclePlanner};
 use super::spec::LiveSpec;
-use crate::estimation::{AdaptiveObserver, ObserverError};
+use crate::estimation::ObserverError;
 use crate::geo::LocalFrame;
 use crate::grid::Grid;
 use crate::planning::{PlannerSettings, RecedingPlanner};
-use crate::process::{Operators, ProcessModel};
 use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
 use crate::simulation::strategies::GramianCost;
-use crate::simulation::theta_info::add_theta_information;
-use crate::simulation::{horizon_prior, HorizonPrior};
+use crate::simulation::{Assimilator, Readings};
 
 /// The session: registry, observer, planner and the outputs in memory.
 pub struct Session {
@@ -50,27 +46,14 @@ pub struct Session {
     pub(super) live: LiveSpec,
     pub(super) frame: LocalFrame,
     pub(super) grid: Grid,
-    pub(super) model: ProcessModel,
-    pub(super) obs: AdaptiveObserver,
-    ops: [Operators; 3],
+    /// The estimation loop: observer, operators, θ's information, the cost map's past
+    /// horizon and prior history (shared with the closed loop).
+    pub(super) asm: Assimilator,
     pub(super) dt: f64,
-    pub(super) k_obs: usize,
     steps: usize,
     pub(super) tick_every: usize,
     quad_every: usize,
     record_every: usize,
-    meas0: (MeasurementMatrix, Vec<f64>),
-    pub(super) past: VecDeque<(f64, MeasurementMatrix)>,
-    /// `P₃` at the `D_t` ticks of the cost map's past horizon, in the form the cost
-    /// engine reads (as in the closed loop).
-    pub(super) p3_hist: VecDeque<(f64, HorizonPrior)>,
-    /// `I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ`: θ̂'s information, for its standard deviation.
-    pub(super) theta_info: Mat<f64>,
-    /// Under a non-linear scheme (`tvd`): the upwind operators of `P₃`'s time flow.
-    cov_ops: Option<[Operators; 3]>,
-    /// Workspaces of the observer step: `ĉ` (n) and one row of `CΨ` (N_θ).
-    chat: Vec<f64>,
-    cpsi_row: Vec<f64>,
     pub vehicles: Vec<Vehicle>,
     pub counters: Counters,
     pub(super) cost: GramianCost,
@@ -113,14 +96,13 @@ impl Session {
         let grid = model.grid;
         let dt = s.observer.dt;
         let nv = live.vehicles.len();
-        let obs = AdaptiveObserver::on_grid(&s.observer, &grid, s.sources.len(), nv, 0.0);
+        let asm = Assimilator::new(s, model, nv);
         let every = |x: f64| ((x / dt).round() as usize).max(1);
         let mut settings: PlannerSettings = s.planner.clone();
         settings.validate().map_err(|e| e.to_string())?;
         settings.no_fly = s.planner.no_fly.clone();
         let oracle = Arc::new(Mutex::new(Oracle::new(replay)));
         let inner = OraclePlanner::new(&settings, oracle.clone())?;
-        let o = model.operators(0.0);
         let timeouts = UploadTimeouts {
             upload_ms: live.upload_timeout_ms,
             item_ms: live.item_timeout_ms,
@@ -130,27 +112,12 @@ impl Session {
         Ok(Self {
             frame,
             grid,
-            obs,
-            ops: [o.clone(), o.clone(), o.clone()],
+            asm,
             dt,
-            k_obs: 0,
             steps: (s.process.t_end / dt).round() as usize,
             tick_every: every(s.costmap.dt_plan),
             quad_every: every(s.costmap.quadrature_dt),
             record_every: every(s.strategies.record_dt),
-            meas0: (MeasurementMatrix::default(), Vec::new()),
-            past: VecDeque::new(),
-            p3_hist: VecDeque::new(),
-            theta_info: Mat::from_fn(s.sources.len(), s.sources.len(), |a, b| {
-                if a == b {
-                    1.0 / s.costmap.prior_theta_variance
-                } else {
-                    0.0
-                }
-            }),
-            cov_ops: (!model.advection.is_linear()).then(|| [o.clone(), o.clone(), o.clone()]),
-            chat: vec![0.0; model.n_states()],
-            cpsi_row: vec![0.0; s.sources.len()],
             vehicles: (0..nv).map(|_| Vehicle::default()).collect(),
             counters: Counters::default(),
             cost: GramianCost {
@@ -170,7 +137,6 @@ impl Session {
             observer_error: None,
             latency: Vec::new(),
             started_unix_s,
-            model,
             live,
             s: s.clone(),
         })
@@ -178,12 +144,12 @@ impl Session {
 
     /// The observer's time, s.
     pub fn k_obs_t(&self) -> f64 {
-        self.k_obs as f64 * self.dt
+        self.asm.t()
     }
 
     /// `θ̂` now (24).
     pub fn theta_hat(&self) -> &[f64] {
-        &self.obs.theta_hat
+        &self.asm.observer().theta_hat
     }
 
     pub(super) fn decision(&mut self, v: serde_json::Value) {
@@ -385,11 +351,11 @@ impl Session {
         }
         self.vehicles[link].last_reading = Some((t, node));
         self.vehicles[link].first_reading_node.get_or_insert(node);
-        if node <= self.k_obs && self.k_obs > 0 {
+        if node <= self.asm.k() && self.asm.k() > 0 {
             return self.reject(
                 "late_reading",
                 link,
-                format!("t = {t} s, observer at {} s", self.k_obs as f64 * self.dt),
+                format!("t = {t} s, observer at {} s", self.asm.t()),
             );
         }
         let Some(q) = self.vehicles[link].position_at(t) else {
@@ -439,11 +405,12 @@ impl Session {
     /// Step the observer over every node the clock has passed.
     fn advance(&mut self) {
         let lag = self.live.assimilation_lag_s;
-        while !self.finished && (self.k_obs + 1) as f64 * self.dt + lag <= self.clock_t + 1e-9 {
-            let k = self.k_obs;
-            let t = k as f64 * self.dt;
+        while !self.finished && (self.asm.k() + 1) as f64 * self.dt + lag <= self.clock_t + 1e-9 {
+            let k = self.asm.k();
+            let t = self.asm.t();
             if k == 0 {
-                self.meas0 = self.measurement(0);
+                let m0 = self.measurement(0);
+                self.asm.start(m0);
                 self.record_row(0.0);
             }
             if k % self.quad_every == 0 {
@@ -454,71 +421,25 @@ impl Session {
                     .filter_map(|v| v.position_at(t))
                     .collect();
                 let cm = MeasurementMatrix::new(&self.grid, SensorModel::Point, &q, None);
-                self.past.push_back((t, cm));
-                let tp = self.s.costmap.t_past;
-                while self.past.front().is_some_and(|(a, _)| *a < t - tp - 1e-9) {
-                    self.past.pop_front();
-                }
+                self.asm.push_past(t, cm);
             }
             if k % self.tick_every == 0 {
-                let uses_filter = self.s.costmap.uses_filter(self.obs.n());
-                self.p3_hist
-                    .push_back((t, horizon_prior(&*self.obs.p3, uses_filter)));
-                let t0 = (t - self.s.costmap.t_past).max(0.0);
-                while self.p3_hist.len() > 1 && self.p3_hist[1].0 <= t0 + 1e-9 {
-                    self.p3_hist.pop_front();
-                }
+                self.asm.push_prior(t);
                 self.replan(k / self.tick_every, t);
             }
-            let m1 = self.measurement(k + 1);
-            self.model.update(t + 0.5 * self.dt, &mut self.ops[1]);
-            self.model.update(t + self.dt, &mut self.ops[2]);
-            if let Some(u) = self.cov_ops.as_mut() {
-                // As in the closed loop: the observer's operator is A_tvd(·; ĉ(t)) frozen
-                // at its own estimate; P₃'s flow takes the scheme's upwind part.
-                self.obs.c_hat(&mut self.chat);
-                for o in self.ops.iter_mut() {
-                    self.model.freeze_limiter(o, &self.chat);
-                }
-                self.model.update(t, &mut u[0]);
-                self.model.update(t + 0.5 * self.dt, &mut u[1]);
-                self.model.update(t + self.dt, &mut u[2]);
-            }
-            let r = {
-                let [o0, om, o1] = &self.ops;
-                let cov = match self.cov_ops.as_ref() {
-                    Some([u0, um, u1]) => [u0, um, u1],
-                    None => [o0, om, o1],
-                };
-                self.obs.step_split(
-                    [o0, om, o1],
-                    cov,
-                    self.dt,
-                    (&self.meas0.0, &self.meas0.1),
-                    (&m1.0, &m1.1),
-                )
-            };
-            add_theta_information(
-                &mut self.theta_info,
-                &m1.0,
-                &self.obs.psi,
-                self.dt / self.s.observer.r,
-                &mut self.cpsi_row,
-            );
-            self.ops.swap(0, 2);
-            self.meas0 = m1;
-            self.k_obs = k + 1;
-            if let Err(e) = r {
+            let m1: Readings = self.measurement(k + 1);
+            if let Err(e) = self.asm.step(m1) {
                 self.decision(json!({"observer_error": e.to_string(), "t": t + self.dt}));
                 self.observer_error = Some(e);
                 self.finished = true;
                 self.dirty = true;
                 return;
             }
-            if self.k_obs % self.record_every == 0 {
-                self.record_row(self.k_obs as f64 * self.dt);
+            let k_obs = self.asm.k();
+            if k_obs % self.record_every == 0 {
+                self.record_row(k_obs as f64 * self.dt);
             }
-            if self.k_obs >= self.steps {
+            if k_obs >= self.steps {
                 self.finished = true;
                 self.dirty = true;
             }

@@ -6,6 +6,7 @@
 //! (spacing positive, grid large enough, sources inside the domain, times ordered, …).
 //! Every error names the file, the key path and the reason; nothing panics on input.
 mod gridded_csv;
+mod resolve;
 mod spec;
 mod validate;
 

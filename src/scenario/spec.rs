@@ -210,6 +210,11 @@ pub struct SensingSpec {
     /// Standard deviation of additive Gaussian measurement noise (units of `c`); the
     /// paper's runs are noise-free (0).
     pub noise_std: f64,
+    /// `ρ`: multiplicative noise on top of `noise_std`, a fraction of the reading
+    /// (dimensionless; 0.1 for the 10 % of an IR/UV scanner): `y = C c (1 + ρ ε₂) + σ ε₁`
+    /// with independent standard normal `ε₁`, `ε₂`, so a reading's variance is
+    /// `σ² + ρ² (C c)²`.
+    pub noise_relative: f64,
     /// Probability that a UAV's sample is dropped at an observer step (0: never).
     pub dropout: f64,
     /// Seed of the noise and dropout generator.
@@ -221,6 +226,7 @@ impl Default for SensingSpec {
         Self {
             model: SensorModel::FourRow,
             noise_std: 0.0,
+            noise_relative: 0.0,
             dropout: 0.0,
             seed: 1,
         }

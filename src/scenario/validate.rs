@@ -215,6 +215,7 @@ impl Scenario {
 
     fn validate_inner(&self, file: &str, fresh: &mut LoadedInputs) -> Result<(), ScenarioError> {
         let c = Check { file };
+        self.resolved_observer(file)?;
         if self.grid.nx < 2 || self.grid.ny < 2 {
             return Err(c.fail(
                 if self.grid.nx < 2 {
@@ -383,6 +384,7 @@ impl Scenario {
         }
         let s = &self.sensing;
         c.non_negative("sensing.noise_std", s.noise_std)?;
+        c.non_negative("sensing.noise_relative", s.noise_relative)?;
         if !(0.0..1.0).contains(&s.dropout) {
             return Err(c.fail(
                 "sensing.dropout",

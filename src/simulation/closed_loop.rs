@@ -1,31 +1,34 @@
 //! The closed loop of the paper's Fig. 1 on one timeline (Section IV, `PAPER-SCENARIO.md`
 //! §7): the true process from `t_start` (−30 s), then from `t = 0` the UAVs under the
-//! tracking controller, the measurements, the observer, and every `D_t` the strategy's
-//! replan. The process and the observer share one step `observer.dt` (and the same
-//! operators `A`, `B`, `g` at `t`, `t + dt/2`, `t + dt`); the UAVs are integrated with
-//! RK4 at the same step; the planner runs on its own period `D_t`. With
-//! `process.advection = "tvd"` the truth applies the limited operator at its own stage
-//! states and the observer gets `A_tvd(t; ĉ)`, frozen at its estimate `ĉ(t)`
-//! (`process::advection`); for `central` and `upwind` both share one linear `A(t)`.
-use std::collections::VecDeque;
+//! tracking controller, the measurements, the estimation loop ([`Assimilator`]), and
+//! every `D_t` the strategy's replan. The process and the observer share one step
+//! `observer.dt` (and operators `A`, `B`, `g` at `t`, `t + dt/2`, `t + dt`, each its
+//! own); the UAVs are integrated with RK4 at the same step; the planner runs on its own
+//! period `D_t`. With `process.advection = "tvd"` the truth applies the limited operator
+//! at its own stage states and the observer gets `A_tvd(t; ĉ)`, frozen at its estimate
+//! `ĉ(t)` (`process::advection`); for `central` and `upwind` both share one linear
+//! `A(t)`.
+//!
+//! This file is the driver: truth ([`Truth`]), fleet ([`Fleet`]), sensor ([`Sensor`]),
+//! the estimation loop and the records ([`Recorder`]); none of them knows the others.
 use std::sync::Arc;
 use std::time::Instant;
 
-use faer::Mat;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use super::assimilator::{Assimilator, Readings};
 use super::observe::Observe;
-use super::record::{RunInfo, RunSummary, Snapshot, StepRecord};
-use super::strategy::{Motion, PlanContext, Strategy, StrategyError};
-use super::theta_info::{add_theta_information, theta_std_of};
-use crate::estimation::{AdaptiveObserver, Covariance, ObserverError};
+use super::record::{RunInfo, RunSummary, Snapshot, StepRecord, ThetaAccuracy};
+use super::strategy::{Motion, PlanEvent, Strategy, StrategyError};
+use crate::estimation::{AdaptiveObserver, ObserverError};
+use crate::grid::Grid;
 use crate::planning::PlanStatus;
-use crate::process::{integrate, ProcessStepper};
+use crate::process::{integrate, Operators, ProcessModel, ProcessStepper};
 use crate::scenario::Scenario;
 use crate::sensing::MeasurementMatrix;
-use crate::vehicle::{step_rk4, Reference, UavState};
+use crate::vehicle::{step_rk4, Reference, UavParams, UavState};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SimulationError {
@@ -38,6 +41,12 @@ pub enum SimulationError {
     },
     #[error("{strategy}: the true process became non-finite at t = {t} s")]
     Process { strategy: String, t: f64 },
+    #[error("{strategy}: the state of UAV {uav} became non-finite at t = {t} s (vehicle dynamics (11)–(17))")]
+    Vehicle {
+        strategy: String,
+        uav: usize,
+        t: f64,
+    },
 }
 
 /// Per-run options beyond the scenario.
@@ -46,11 +55,6 @@ pub struct RunOptions {
     /// Added to every seed of the run (noise, dropout, random costs): a sweep's seed.
     pub seed_offset: u64,
 }
-
-/// Largest `n` for which the loop keeps `P₃` history as dense matrices for the
-/// Gramian cost map's prior `Π = blkdiag(P₃⁻¹, …)` (a 2000² matrix is 32 MB; the
-/// Gramian map itself is `O((n + N_θ)³)` per area and impractical well before that).
-pub const DENSE_PRIOR_MAX_STATES: usize = 2000;
 
 /// Run one strategy on a scenario.
 pub fn run(
@@ -61,191 +65,357 @@ pub fn run(
 ) -> Result<RunSummary, SimulationError> {
     let wall = Instant::now();
     let name = strategy.name().to_string();
-    let model = s.process_model();
-    let grid = model.grid;
-    let theta = s.theta();
-    let n = model.n_states();
-    let p = theta.len();
-    let dt = s.observer.dt;
-    let t_end = s.process.t_end;
-    let cm_set = &s.costmap;
-
-    // The process alone before estimation starts.
-    let mut c = vec![0.0; n];
-    integrate(
-        &model,
-        &mut c,
-        &theta,
-        s.process.t_start,
-        0.0,
-        s.process.dt,
-        |_, _| {},
-    );
-
-    // Sensors.
-    let motion = strategy.motion();
-    let mut uavs: Vec<UavState> = s
-        .uavs
-        .iter()
-        .map(|u| UavState { q: u.q0, r: u.r0 })
-        .collect();
-    let params: Vec<_> = s
-        .uavs
-        .iter()
-        .map(|u| u.params.clone().unwrap_or_else(|| s.vehicle.clone()))
-        .collect();
-    let mut refs: Vec<Arc<dyn Reference>> = match motion {
-        Motion::Fixed(_) => Vec::new(),
-        Motion::Tracking => strategy.initial_references(&uavs)?,
-    };
-    let positions_of = |uavs: &[UavState]| -> Vec<[f64; 2]> {
-        match &motion {
-            Motion::Fixed(p) => p.clone(),
-            Motion::Tracking => uavs.iter().map(|u| u.q).collect(),
-        }
-    };
-    let mut q = positions_of(&uavs);
-    let n_sensors = q.len();
-    let rows = n_sensors * s.sensing.model.rows_per_sensor();
-
-    let mut rng = ChaCha8Rng::seed_from_u64(
-        s.sensing
-            .seed
-            .wrapping_add(opts.seed_offset.wrapping_mul(0x9E37_79B9)),
-    );
-    let measure =
-        |q: &[[f64; 2]], c: &[f64], rng: &mut ChaCha8Rng| -> (MeasurementMatrix, Vec<f64>) {
-            let active: Vec<bool> = (0..q.len())
-                .map(|_| !(s.sensing.dropout > 0.0 && rng.random::<f64>() < s.sensing.dropout))
-                .collect();
-            let cm = MeasurementMatrix::new(&grid, s.sensing.model, q, Some(&active));
-            let mut y = vec![0.0; cm.nrows()];
-            cm.apply(c, &mut y);
-            if s.sensing.noise_std > 0.0 {
-                for (yi, r) in y.iter_mut().zip(&cm.rows) {
-                    if r.len > 0 {
-                        let e: f64 = rng.sample(StandardNormal);
-                        *yi += s.sensing.noise_std * e;
-                    }
-                }
-            }
-            (cm, y)
-        };
-
-    let mut obs = AdaptiveObserver::on_grid(&s.observer, &grid, p, rows, 0.0);
+    let mut truth = Truth::new(s);
+    let mut fleet = Fleet::new(s, strategy)?;
+    let mut sensor = Sensor::new(s, truth.model.grid, opts);
+    let rows = fleet.q.len() * s.sensing.model.rows_per_sensor();
+    let mut asm = Assimilator::new(s, truth.model.clone(), rows);
+    asm.start(sensor.measure(&fleet.q, &truth.c));
+    let mut rec = Recorder::new(s, &truth, &fleet);
     let info = RunInfo {
         strategy: name.clone(),
-        n_uavs: n_sensors,
-        n_theta: p,
-        t_end,
+        n_uavs: fleet.q.len(),
+        n_theta: truth.theta.len(),
+        t_end: s.process.t_end,
         scenario_toml: s.to_toml(),
     };
     for o in observers.iter_mut() {
         o.observe_init(&info);
     }
-
-    let steps = (t_end / dt).round() as usize;
+    let dt = s.observer.dt;
     let every = |x: f64| ((x / dt).round() as usize).max(1);
-    let (tick_every, quad_every, record_every) = (
-        every(cm_set.dt_plan),
-        every(cm_set.quadrature_dt),
-        every(s.strategies.record_dt),
-    );
-    let snap_steps: Vec<usize> = s
-        .process
-        .snapshot_times
-        .iter()
-        .filter(|&&t| t >= 0.0)
-        .map(|&t| (t / dt).round() as usize)
-        .collect();
-
-    let mut o0 = model.operators(0.0);
-    let mut om = o0.clone();
-    let mut o1 = o0.clone();
-    let mut rk = ProcessStepper::new(&model);
-    // For the non-linear `tvd`: the upwind operators of P₃'s time flow.
-    let mut cov_ops = (!model.advection.is_linear()).then(|| [o0.clone(), om.clone(), o1.clone()]);
-    let mut chat = vec![0.0; n];
-    let (mut m0, mut y0) = measure(&q, &c, &mut rng);
-    let mut past: VecDeque<(f64, MeasurementMatrix)> = VecDeque::new();
-    // P₃ history for the cost map's prior at t₀ (`horizon_prior`).
-    let mut p3_hist: VecDeque<(f64, HorizonPrior)> = VecDeque::new();
-    let mut paths: Vec<Vec<[f64; 2]>> = q.iter().map(|&x| vec![x]).collect();
-    let mut summary = RunSummary::default();
-    let mut plan_status: Option<PlanStatus> = None;
-    let mut plan_seconds = 0.0;
-    let mut plan_total = 0.0;
-    let mut limit_hit = false;
-    // Information about θ through Ψ (for θ̂'s standard deviation in the records):
-    // I/σ_θ² + Σ dt ΨᵀCᵀR₃⁻¹CΨ, and a buffer for one row of CΨ.
-    let mut theta_info = Mat::<f64>::zeros(p, p);
-    for i in 0..p {
-        theta_info[(i, i)] = 1.0 / cm_set.prior_theta_variance;
-    }
-    let mut cpsi_row = vec![0.0; p];
-
-    let errors = |obs: &AdaptiveObserver, c: &[f64], chat: &mut [f64]| -> (f64, f64, f64) {
-        obs.c_hat(chat);
-        let te = theta
-            .iter()
-            .zip(&obs.theta_hat)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let ce = c
-            .iter()
-            .zip(chat.iter())
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let chi = (0..c.len())
-            .map(|i| chi3(obs, c, &theta, i).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        (te, ce, chi)
-    };
-    let mut prev_err = errors(&obs, &c, &mut chat);
-    let refs_at = |refs: &[Arc<dyn Reference>], t: f64, q: &[[f64; 2]]| -> Vec<[f64; 2]> {
-        if refs.is_empty() {
-            q.to_vec()
-        } else {
-            refs.iter().map(|r| r.eval(t).q).collect()
+    let (tick_every, quad_every) = (every(s.costmap.dt_plan), every(s.costmap.quadrature_dt));
+    rec.emit(0, 0.0, &asm, &truth, &fleet, observers);
+    for k in 0..rec.steps {
+        let t = k as f64 * dt;
+        if k % quad_every == 0 {
+            let cm = MeasurementMatrix::new(&truth.model.grid, s.sensing.model, &fleet.q, None);
+            asm.push_past(t, cm);
         }
-    };
-    let emit = |k: usize,
-                t: f64,
-                err: (f64, f64, f64),
-                obs: &AdaptiveObserver,
-                theta_info: &Mat<f64>,
-                q: &[[f64; 2]],
-                refs: &[Arc<dyn Reference>],
-                c: &[f64],
-                chat: &[f64],
-                paths: &[Vec<[f64; 2]>],
-                status: Option<&PlanStatus>,
-                plan_s: f64,
-                limit: bool,
-                observers: &mut [&mut dyn Observe]| {
-        if k % record_every == 0 || k == steps {
-            let rp = refs_at(refs, t, q);
+        if k % tick_every == 0 {
+            asm.push_prior(t);
+            if matches!(fleet.motion, Motion::Tracking) {
+                let refs_now = fleet.refs.clone();
+                let ctx = asm.plan_context(t, &fleet.uavs, &refs_now);
+                if let Some(ev) = strategy.replan(&ctx, &mut fleet.refs) {
+                    rec.plan(t, &ev, observers);
+                }
+            }
+        }
+        truth.step(t, dt).map_err(|t| SimulationError::Process {
+            strategy: name.clone(),
+            t,
+        })?;
+        fleet
+            .step(t, dt, &mut rec.summary)
+            .map_err(|(uav, t)| SimulationError::Vehicle {
+                strategy: name.clone(),
+                uav,
+                t,
+            })?;
+        asm.step(sensor.measure(&fleet.q, &truth.c))
+            .map_err(|source| SimulationError::Observer {
+                strategy: name.clone(),
+                source,
+            })?;
+        rec.after_step(k, &asm, &truth, &mut fleet, observers);
+    }
+    let mut summary = rec.finish(&asm, &truth.theta);
+    summary.wall_seconds = wall.elapsed().as_secs_f64();
+    for o in observers.iter_mut() {
+        o.observe_final(&summary);
+    }
+    Ok(summary)
+}
+
+/// The true process (1)–(5): its model, state, leak rates, operators and stepper.
+struct Truth {
+    model: ProcessModel,
+    theta: Vec<f64>,
+    c: Vec<f64>,
+    ops: [Operators; 3],
+    stepper: ProcessStepper,
+}
+
+impl Truth {
+    /// The process alone from `t_start` until estimation starts at `t = 0`.
+    fn new(s: &Scenario) -> Self {
+        let model = s.process_model();
+        let theta = s.theta();
+        let mut c = vec![0.0; model.n_states()];
+        integrate(
+            &model,
+            &mut c,
+            &theta,
+            s.process.t_start,
+            0.0,
+            s.process.dt,
+            |_, _| {},
+        );
+        let o = model.operators(0.0);
+        Self {
+            stepper: ProcessStepper::new(&model),
+            ops: [o.clone(), o.clone(), o],
+            model,
+            theta,
+            c,
+        }
+    }
+
+    /// Advance over `[t, t + dt]`; `Err(t + dt)` when `c` became non-finite.
+    fn step(&mut self, t: f64, dt: f64) -> Result<(), f64> {
+        let [o0, om, o1] = &mut self.ops;
+        self.model.update(t + 0.5 * dt, om);
+        self.model.update(t + dt, o1);
+        self.stepper
+            .step(&self.model, [o0, om, o1], &mut self.c, &self.theta, dt);
+        self.ops.swap(0, 2);
+        if self.c.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(t + dt)
+        }
+    }
+}
+
+/// The sensors: fixed or on UAVs under the tracking controller (15).
+struct Fleet {
+    motion: Motion,
+    uavs: Vec<UavState>,
+    params: Vec<UavParams>,
+    refs: Vec<Arc<dyn Reference>>,
+    /// Sensor positions now.
+    q: Vec<[f64; 2]>,
+    /// Whether a force or speed limit bound since the last record.
+    limit_hit: bool,
+}
+
+impl Fleet {
+    fn new(s: &Scenario, strategy: &mut dyn Strategy) -> Result<Self, StrategyError> {
+        let motion = strategy.motion();
+        let uavs: Vec<UavState> = s
+            .uavs
+            .iter()
+            .map(|u| UavState { q: u.q0, r: u.r0 })
+            .collect();
+        let params = s
+            .uavs
+            .iter()
+            .map(|u| u.params.clone().unwrap_or_else(|| s.vehicle.clone()))
+            .collect();
+        let refs = match motion {
+            Motion::Fixed(_) => Vec::new(),
+            Motion::Tracking => strategy.initial_references(&uavs)?,
+        };
+        let mut f = Self {
+            motion,
+            uavs,
+            params,
+            refs,
+            q: Vec::new(),
+            limit_hit: false,
+        };
+        f.q = f.positions();
+        Ok(f)
+    }
+
+    fn positions(&self) -> Vec<[f64; 2]> {
+        match &self.motion {
+            Motion::Fixed(p) => p.clone(),
+            Motion::Tracking => self.uavs.iter().map(|u| u.q).collect(),
+        }
+    }
+
+    /// The references' positions at `t` (the sensor positions without references).
+    fn references_at(&self, t: f64) -> Vec<[f64; 2]> {
+        if self.refs.is_empty() {
+            self.q.clone()
+        } else {
+            self.refs.iter().map(|r| r.eval(t).q).collect()
+        }
+    }
+
+    /// The UAVs over `[t, t + dt]` (RK4, (11)–(17)); `Err((uav, t + dt))` when a
+    /// state became non-finite.
+    fn step(&mut self, t: f64, dt: f64, summary: &mut RunSummary) -> Result<(), (usize, f64)> {
+        if !matches!(self.motion, Motion::Tracking) {
+            return Ok(());
+        }
+        let mut hit = false;
+        for (i, u) in self.uavs.iter_mut().enumerate() {
+            let (next, lim) = step_rk4(&self.params[i], u, &*self.refs[i], t, dt);
+            if !(next.q.iter().chain(&next.r).all(|v| v.is_finite())) {
+                return Err((i + 1, t + dt));
+            }
+            *u = next;
+            hit |= lim.any();
+        }
+        if hit {
+            summary.limit_steps += 1;
+        }
+        self.limit_hit |= hit;
+        self.q = self.positions();
+        Ok(())
+    }
+}
+
+/// The measurements (7)–(9): dropout and additive noise from the scenario's seed.
+struct Sensor<'a> {
+    s: &'a Scenario,
+    grid: Grid,
+    rng: ChaCha8Rng,
+}
+
+impl<'a> Sensor<'a> {
+    fn new(s: &'a Scenario, grid: Grid, opts: &RunOptions) -> Self {
+        let seed = s
+            .sensing
+            .seed
+            .wrapping_add(opts.seed_offset.wrapping_mul(0x9E37_79B9));
+        Self {
+            s,
+            grid,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// `C(q)` (a zero row for a dropped sample) and `y = C(q) c + noise`.
+    fn measure(&mut self, q: &[[f64; 2]], c: &[f64]) -> Readings {
+        let sen = &self.s.sensing;
+        let rng = &mut self.rng;
+        let active: Vec<bool> = (0..q.len())
+            .map(|_| !(sen.dropout > 0.0 && rng.random::<f64>() < sen.dropout))
+            .collect();
+        let cm = MeasurementMatrix::new(&self.grid, sen.model, q, Some(&active));
+        let mut y = vec![0.0; cm.nrows()];
+        cm.apply(c, &mut y);
+        if sen.noise_std > 0.0 || sen.noise_relative > 0.0 {
+            for (yi, r) in y.iter_mut().zip(&cm.rows) {
+                if r.len > 0 {
+                    let e: f64 = rng.sample(StandardNormal);
+                    let mut noise = sen.noise_std * e;
+                    if sen.noise_relative > 0.0 {
+                        let e2: f64 = rng.sample(StandardNormal);
+                        noise += sen.noise_relative * *yi * e2;
+                    }
+                    *yi += noise;
+                }
+            }
+        }
+        (cm, y)
+    }
+}
+
+/// The records of a run: the error integrals of `summary.json`, the time series and
+/// the snapshots through the observers' hooks.
+struct Recorder {
+    summary: RunSummary,
+    dt: f64,
+    steps: usize,
+    record_every: usize,
+    snap_steps: Vec<usize>,
+    paths: Vec<Vec<[f64; 2]>>,
+    /// `(‖θ − θ̂‖, ‖c − ĉ‖, ‖χ₃‖)` at the last step.
+    prev_err: (f64, f64, f64),
+    plan_status: Option<PlanStatus>,
+    plan_seconds: f64,
+    plan_total: f64,
+    chat: Vec<f64>,
+    accuracy: ThetaAccuracy,
+}
+
+impl Recorder {
+    fn new(s: &Scenario, truth: &Truth, fleet: &Fleet) -> Self {
+        let dt = s.observer.dt;
+        let snap_steps = s
+            .process
+            .snapshot_times
+            .iter()
+            .filter(|&&t| t >= 0.0)
+            .map(|&t| (t / dt).round() as usize)
+            .collect();
+        Self {
+            summary: RunSummary::default(),
+            dt,
+            steps: (s.process.t_end / dt).round() as usize,
+            record_every: ((s.strategies.record_dt / dt).round() as usize).max(1),
+            snap_steps,
+            paths: fleet.q.iter().map(|&x| vec![x]).collect(),
+            prev_err: (0.0, 0.0, 0.0),
+            plan_status: None,
+            plan_seconds: 0.0,
+            plan_total: 0.0,
+            chat: vec![0.0; truth.c.len()],
+            accuracy: ThetaAccuracy::default(),
+        }
+    }
+
+    fn plan(&mut self, t: f64, ev: &PlanEvent, observers: &mut [&mut dyn Observe]) {
+        let sm = &mut self.summary;
+        self.plan_seconds = ev.cost_seconds + ev.plan_seconds;
+        self.plan_total += self.plan_seconds;
+        sm.plan_seconds_max = sm.plan_seconds_max.max(self.plan_seconds);
+        if let Some(st) = &ev.status {
+            sm.plans += 1;
+            match st {
+                PlanStatus::Optimal => sm.plans_optimal += 1,
+                PlanStatus::Feasible { .. } => {}
+                _ => sm.plans_failed += 1,
+            }
+        }
+        self.plan_status = ev.status.clone();
+        for o in observers.iter_mut() {
+            o.observe_plan(t, ev);
+        }
+    }
+
+    /// `(‖θ − θ̂‖, ‖c − ĉ‖, ‖χ₃‖)`, with `ĉ` into the workspace.
+    fn errors(&mut self, obs: &AdaptiveObserver, truth: &Truth) -> (f64, f64, f64) {
+        obs.c_hat(&mut self.chat);
+        let norm = |it: &mut dyn Iterator<Item = f64>| it.map(|d| d.powi(2)).sum::<f64>().sqrt();
+        let te = norm(&mut truth.theta.iter().zip(&obs.theta_hat).map(|(a, b)| a - b));
+        let ce = norm(&mut truth.c.iter().zip(&self.chat).map(|(a, b)| a - b));
+        let chi = norm(&mut (0..truth.c.len()).map(|i| chi3(obs, &truth.c, &truth.theta, i)));
+        (te, ce, chi)
+    }
+
+    /// The records at step `k` (`t = k dt`), `t = 0` included.
+    fn emit(
+        &mut self,
+        k: usize,
+        t: f64,
+        asm: &Assimilator,
+        truth: &Truth,
+        fleet: &Fleet,
+        observers: &mut [&mut dyn Observe],
+    ) {
+        let obs = asm.observer();
+        if k == 0 {
+            self.prev_err = self.errors(obs, truth);
+        }
+        let (c, theta) = (&truth.c, &truth.theta);
+        if k % self.record_every == 0 || k == self.steps {
+            let rp = fleet.references_at(t);
             let mut var = vec![0.0; obs.n()];
             obs.variance(&mut var);
-            let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, &theta, i)).collect();
-            let theta_std = theta_std_of(theta_info);
-            let sources: Vec<[f64; 2]> = model.sources.iter().map(|s| s.position(t)).collect();
+            let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, theta, i)).collect();
+            let theta_std = asm.theta_std();
+            let sources: Vec<[f64; 2]> =
+                truth.model.sources.iter().map(|s| s.position(t)).collect();
+            let err = self.prev_err;
             let rec = StepRecord {
                 t,
-                theta: &theta,
+                theta,
                 theta_hat: &obs.theta_hat,
                 theta_error: err.0,
                 concentration_error: err.1,
                 chi3_error: err.2,
-                positions: q,
+                positions: &fleet.q,
                 references: &rp,
-                plan_status: status,
-                plan_seconds: plan_s,
-                limit_hit: limit,
-                estimate: chat,
+                plan_status: self.plan_status.as_ref(),
+                plan_seconds: self.plan_seconds,
+                limit_hit: fleet.limit_hit,
+                estimate: &self.chat,
                 variance: &var,
                 concentration: c,
                 chi3: &chi,
@@ -256,203 +426,83 @@ pub fn run(
                 o.observe_step(&rec);
             }
         }
-        if snap_steps.contains(&k) {
-            let chi3_abs: Vec<f64> = (0..c.len())
-                .map(|i| chi3(obs, c, &theta, i).abs())
-                .collect();
+        if self.snap_steps.contains(&k) {
             let snap = Snapshot {
                 t,
-                chi3_abs,
+                chi3_abs: (0..c.len()).map(|i| chi3(obs, c, theta, i).abs()).collect(),
                 concentration: c.to_vec(),
-                estimate: chat.to_vec(),
-                paths: paths.to_vec(),
+                estimate: self.chat.clone(),
+                paths: self.paths.clone(),
             };
             for o in observers.iter_mut() {
                 o.observe_snapshot(&snap);
             }
         }
-    };
-    emit(
-        0,
-        0.0,
-        prev_err,
-        &obs,
-        &theta_info,
-        &q,
-        &refs,
-        &c,
-        &chat,
-        &paths,
-        None,
-        0.0,
-        false,
-        observers,
-    );
-    let mark = |t: f64, target: f64| (t - target).abs() < 0.5 * dt;
+    }
 
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        // Measurements for the cost map's past horizon.
-        if k % quad_every == 0 {
-            let cm = MeasurementMatrix::new(&grid, s.sensing.model, &q, None);
-            past.push_back((t, cm));
-            while past
-                .front()
-                .is_some_and(|(tp, _)| *tp < t - cm_set.t_past - 1e-9)
-            {
-                past.pop_front();
-            }
+    /// After step `k` (to `t = (k + 1) dt`): the integrals, the marks at 100 s and 300 s,
+    /// the paths and the records.
+    fn after_step(
+        &mut self,
+        k: usize,
+        asm: &Assimilator,
+        truth: &Truth,
+        fleet: &mut Fleet,
+        observers: &mut [&mut dyn Observe],
+    ) {
+        // `t + dt` as the loop has always summed it (the records' `t` column).
+        let (dt, tn) = (self.dt, k as f64 * self.dt + self.dt);
+        let err = self.errors(asm.observer(), truth);
+        let (sm, pe) = (&mut self.summary, self.prev_err);
+        sm.theta_error_integral += 0.5 * dt * (pe.0 + err.0);
+        sm.concentration_error_integral += 0.5 * dt * (pe.1 + err.1);
+        sm.chi3_error_integral += 0.5 * dt * (pe.2 + err.2);
+        self.prev_err = err;
+        let mark = |target: f64| (tn - target).abs() < 0.5 * dt;
+        if mark(100.0) {
+            sm.theta_error_t100 = Some(err.0);
+            sm.concentration_error_t100 = Some(err.1);
         }
-        if k % tick_every == 0 {
-            p3_hist.push_back((t, horizon_prior(&*obs.p3, cm_set.uses_filter(n))));
-            let t0 = (t - cm_set.t_past).max(0.0);
-            while p3_hist.len() > 1 && p3_hist[1].0 <= t0 + 1e-9 {
-                p3_hist.pop_front();
-            }
-            if matches!(motion, Motion::Tracking) {
-                let past_v: Vec<(f64, MeasurementMatrix)> = past
-                    .iter()
-                    .filter(|(tp, _)| *tp >= t0 - 1e-9)
-                    .cloned()
-                    .collect();
-                let refs_now = refs.clone();
-                let ctx = PlanContext {
-                    t,
-                    model: &model,
-                    uavs: &uavs,
-                    references: &refs_now,
-                    past: &past_v,
-                    prior_p3: p3_hist.front().and_then(|(_, m)| m.dense.as_ref()),
-                    prior_cov: p3_hist.front().and_then(|(_, m)| m.cov.as_deref()),
-                    p3: &*obs.p3,
-                    psi: &obs.psi,
-                };
-                if let Some(ev) = strategy.replan(&ctx, &mut refs) {
-                    plan_seconds = ev.cost_seconds + ev.plan_seconds;
-                    plan_total += plan_seconds;
-                    summary.plan_seconds_max = summary.plan_seconds_max.max(plan_seconds);
-                    if let Some(st) = &ev.status {
-                        summary.plans += 1;
-                        match st {
-                            PlanStatus::Optimal => summary.plans_optimal += 1,
-                            PlanStatus::Feasible { .. } => {}
-                            _ => summary.plans_failed += 1,
-                        }
-                    }
-                    plan_status = ev.status.clone();
-                    for o in observers.iter_mut() {
-                        o.observe_plan(t, &ev);
-                    }
-                }
-            }
+        if mark(300.0) {
+            sm.theta_error_t300 = Some(err.0);
+            sm.concentration_error_t300 = Some(err.1);
         }
-        // Advance the truth, the UAVs and the observer over [t, t + dt].
-        model.update(t + 0.5 * dt, &mut om);
-        model.update(t + dt, &mut o1);
-        rk.step(&model, [&mut o0, &mut om, &mut o1], &mut c, &theta, dt);
-        if !c.iter().all(|v| v.is_finite()) {
-            return Err(SimulationError::Process {
-                strategy: name,
-                t: t + dt,
-            });
+        let theta_hat = &asm.observer().theta_hat;
+        self.accuracy.observe(tn, &truth.theta, theta_hat);
+        if mark(600.0) {
+            sm.theta_coverage_t600 =
+                ThetaAccuracy::coverage(&truth.theta, theta_hat, &asm.theta_std());
         }
-        if matches!(motion, Motion::Tracking) {
-            let mut hit = false;
-            for (i, u) in uavs.iter_mut().enumerate() {
-                let (next, lim) = step_rk4(&params[i], u, &*refs[i], t, dt);
-                *u = next;
-                hit |= lim.any();
-            }
-            if hit {
-                summary.limit_steps += 1;
-            }
-            limit_hit |= hit;
-            q = positions_of(&uavs);
-        }
-        let (m1, y1) = measure(&q, &c, &mut rng);
-        if let Some(u) = cov_ops.as_mut() {
-            // The observer's operator is A_tvd(·; ĉ(t)), frozen at its own estimate at
-            // the start of the step (`process::advection`), not at the truth's stages.
-            // P₃'s flow takes the scheme's upwind part: the frozen limiter jumps with
-            // the round-off of a flat ĉ, and the localized P₃ loses definiteness on
-            // such an operator (large_area, L = 4, t = 320 s).
-            obs.c_hat(&mut chat);
-            for o in [&mut o0, &mut om, &mut o1] {
-                model.freeze_limiter(o, &chat);
-            }
-            model.update(t, &mut u[0]);
-            model.update(t + 0.5 * dt, &mut u[1]);
-            model.update(t + dt, &mut u[2]);
-        }
-        let cov = match cov_ops.as_ref() {
-            Some(u) => [&u[0], &u[1], &u[2]],
-            None => [&o0, &om, &o1],
-        };
-        obs.step_split([&o0, &om, &o1], cov, dt, (&m0, &y0), (&m1, &y1))
-            .map_err(|source| SimulationError::Observer {
-                strategy: name.clone(),
-                source,
-            })?;
-        add_theta_information(
-            &mut theta_info,
-            &m1,
-            &obs.psi,
-            dt / s.observer.r,
-            &mut cpsi_row,
-        );
-        std::mem::swap(&mut o0, &mut o1);
-        m0 = m1;
-        y0 = y1;
-        let tn = t + dt;
-        let err = errors(&obs, &c, &mut chat);
-        summary.theta_error_integral += 0.5 * dt * (prev_err.0 + err.0);
-        summary.concentration_error_integral += 0.5 * dt * (prev_err.1 + err.1);
-        summary.chi3_error_integral += 0.5 * dt * (prev_err.2 + err.2);
-        prev_err = err;
-        if mark(tn, 100.0) {
-            summary.theta_error_t100 = Some(err.0);
-            summary.concentration_error_t100 = Some(err.1);
-        }
-        if mark(tn, 300.0) {
-            summary.theta_error_t300 = Some(err.0);
-            summary.concentration_error_t300 = Some(err.1);
-        }
-        if (k + 1) % record_every == 0 {
-            for (path, x) in paths.iter_mut().zip(&q) {
+        let recorded = (k + 1) % self.record_every == 0;
+        if recorded {
+            for (path, x) in self.paths.iter_mut().zip(&fleet.q) {
                 path.push(*x);
             }
         }
-        emit(
-            k + 1,
-            tn,
-            err,
-            &obs,
-            &theta_info,
-            &q,
-            &refs,
-            &c,
-            &chat,
-            &paths,
-            plan_status.as_ref(),
-            plan_seconds,
-            limit_hit,
-            observers,
-        );
-        if (k + 1) % record_every == 0 {
-            limit_hit = false;
+        self.emit(k + 1, tn, asm, truth, fleet, observers);
+        if recorded {
+            fleet.limit_hit = false;
         }
     }
-    summary.plan_seconds_mean = if summary.plans > 0 {
-        plan_total / summary.plans as f64
-    } else {
-        0.0
-    };
-    summary.final_theta_hat = obs.theta_hat.clone();
-    summary.wall_seconds = wall.elapsed().as_secs_f64();
-    for o in observers.iter_mut() {
-        o.observe_final(&summary);
+
+    fn finish(mut self, asm: &Assimilator, theta: &[f64]) -> RunSummary {
+        let obs = asm.observer();
+        let sm = &mut self.summary;
+        sm.final_theta_std = asm.theta_std();
+        sm.theta_coverage_end = ThetaAccuracy::coverage(theta, &obs.theta_hat, &sm.final_theta_std);
+        sm.theta_time_to_10pct = self.accuracy.time_to_10pct();
+        sm.theta_time_to_10pct_all = sm
+            .theta_time_to_10pct
+            .iter()
+            .try_fold(0.0f64, |a, t| t.map(|t| a.max(t)));
+        sm.plan_seconds_mean = if sm.plans > 0 {
+            self.plan_total / sm.plans as f64
+        } else {
+            0.0
+        };
+        sm.final_theta_hat = obs.theta_hat.clone();
+        self.summary
     }
-    Ok(summary)
 }
 
 /// `χ₃` at state `i` (27): `z_i − ẑ_i` with `z = c − Ψ θ` for the true `θ`.
@@ -463,33 +513,4 @@ fn chi3(obs: &AdaptiveObserver, c: &[f64], theta: &[f64], i: usize) -> f64 {
         .map(|(j, th)| obs.psi[(i, j)] * th)
         .sum();
     c[i] - psi_theta - obs.z_hat[i]
-}
-
-/// `P₃(τ)` kept for the cost map's prior when `τ` becomes the start `t₀` of the past
-/// horizon, in the form its engine reads.
-pub(crate) struct HorizonPrior {
-    /// For the Gramian engine (`PlanContext::prior_p3`): the dense matrix, or a
-    /// localized one expanded up to [`DENSE_PRIOR_MAX_STATES`] states (above that the
-    /// map uses `P₃(0)`).
-    pub dense: Option<Mat<f64>>,
-    /// For the filter engine (`PlanContext::prior_cov`): a copy in its own
-    /// representation, `O(n·(2L+1)²)` when localized.
-    pub cov: Option<Box<dyn Covariance>>,
-}
-
-/// The [`HorizonPrior`] of `p3` for the engine `uses_filter` selects.
-pub(crate) fn horizon_prior(p3: &dyn Covariance, uses_filter: bool) -> HorizonPrior {
-    if uses_filter {
-        return HorizonPrior {
-            dense: None,
-            cov: Some(p3.clone_box()),
-        };
-    }
-    HorizonPrior {
-        dense: p3
-            .dense()
-            .cloned()
-            .or_else(|| (p3.n() <= DENSE_PRIOR_MAX_STATES).then(|| p3.to_dense())),
-        cov: None,
-    }
 }

@@ -1,5 +1,6 @@
 //! The closed-loop mission simulation: strategy, UAVs, measurements, observer and
 //! planner on one timeline.
+mod assimilator;
 mod closed_loop;
 mod observe;
 mod record;
@@ -7,8 +8,8 @@ pub mod strategies;
 mod strategy;
 pub(crate) mod theta_info;
 
-pub(crate) use closed_loop::{horizon_prior, HorizonPrior};
-pub use closed_loop::{run, RunOptions, SimulationError, DENSE_PRIOR_MAX_STATES};
+pub use assimilator::{Assimilator, Readings, DENSE_PRIOR_MAX_STATES};
+pub use closed_loop::{run, RunOptions, SimulationError};
 pub use observe::{Observe, ProgressObserver};
 pub use record::{RunInfo, RunSummary, Snapshot, StepRecord};
 pub use strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};

@@ -85,4 +85,58 @@ pub struct RunSummary {
     /// Steps at which a physical limit bound.
     pub limit_steps: usize,
     pub final_theta_hat: Vec<f64>,
+    /// `σ(θ̂ᵢ)` at the end, g s⁻¹ ([`StepRecord::theta_std`]).
+    pub final_theta_std: Vec<f64>,
+    /// Per source: the first `t` (s after estimation starts) from which
+    /// `|θ̂ᵢ − θᵢ| ≤ 0.1 |θᵢ|` holds for the rest of the run; `None` if it does not hold
+    /// at the end.
+    pub theta_time_to_10pct: Vec<Option<f64>>,
+    /// The largest of [`Self::theta_time_to_10pct`]: when every leak rate is within
+    /// 10 % for good; `None` if one never is.
+    pub theta_time_to_10pct_all: Option<f64>,
+    /// The fraction of sources whose `θᵢ` lies in `θ̂ᵢ ± 2σᵢ` at `t = 600 s` (`None`
+    /// for a shorter run).
+    pub theta_coverage_t600: Option<f64>,
+    /// The same at the end of the run.
+    pub theta_coverage_end: Option<f64>,
+}
+
+/// Tracks when each `θ̂ᵢ` came within 10 % of `θᵢ` for good, and the ±2σ coverage
+/// (`RunSummary::theta_time_to_10pct`, `theta_coverage_*`).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ThetaAccuracy {
+    /// The `t` at which the current run of steps within 10 % began.
+    since: Vec<Option<f64>>,
+}
+
+impl ThetaAccuracy {
+    /// The estimate at `t`.
+    pub fn observe(&mut self, t: f64, theta: &[f64], theta_hat: &[f64]) {
+        self.since.resize(theta.len(), None);
+        for ((s, th), hat) in self.since.iter_mut().zip(theta).zip(theta_hat) {
+            if (hat - th).abs() <= 0.1 * th.abs() {
+                s.get_or_insert(t);
+            } else {
+                *s = None;
+            }
+        }
+    }
+
+    pub fn time_to_10pct(&self) -> Vec<Option<f64>> {
+        self.since.clone()
+    }
+
+    /// The fraction of `i` with `|θ̂ᵢ − θᵢ| ≤ 2σᵢ` (a NaN σ covers nothing).
+    pub fn coverage(theta: &[f64], theta_hat: &[f64], std: &[f64]) -> Option<f64> {
+        if theta.is_empty() {
+            return None;
+        }
+        let hit = theta
+            .iter()
+            .zip(theta_hat)
+            .zip(std)
+            .filter(|((th, hat), sd)| (*hat - *th).abs() <= 2.0 * **sd)
+            .count();
+        Some(hit as f64 / theta.len() as f64)
+    }
 }

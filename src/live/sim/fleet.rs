@@ -182,9 +182,15 @@ pub fn fly_sim(
             let dropped = s.sensing.dropout > 0.0 && rng.random::<f64>() < s.sensing.dropout;
             let row = sensor_rows(&grid, SensorModel::Point, Some(u.state.q))[0];
             let mut y = row.dot(&c);
-            if s.sensing.noise_std > 0.0 {
+            if s.sensing.noise_std > 0.0 || s.sensing.noise_relative > 0.0 {
+                // y = C c (1 + ρ ε₂) + σ ε₁ (`sensing.noise_relative`).
                 let e: f64 = rng.sample(StandardNormal);
-                y += s.sensing.noise_std * e;
+                let mut noise = s.sensing.noise_std * e;
+                if s.sensing.noise_relative > 0.0 {
+                    let e2: f64 = rng.sample(StandardNormal);
+                    noise += s.sensing.noise_relative * y * e2;
+                }
+                y += noise;
             }
             if !dropped && row.len > 0 {
                 out.push(MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
