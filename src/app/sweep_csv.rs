@@ -14,7 +14,7 @@ use super::sweep_stats::SweepStats;
 use super::AppError;
 use crate::io::csv_table::{CsvText, Shortest, Table};
 
-const RUNS_COLS: [&str; 14] = [
+const RUNS_COLS: [&str; 17] = [
     "strategy",
     "seed",
     "theta_error_integral",
@@ -24,6 +24,9 @@ const RUNS_COLS: [&str; 14] = [
     "theta_error_t300",
     "concentration_error_t100",
     "concentration_error_t300",
+    "theta_time_to_10pct_all",
+    "theta_coverage_t600",
+    "theta_coverage_end",
     "plans",
     "plans_optimal",
     "plans_failed",
@@ -65,6 +68,9 @@ struct RunsOut<'a> {
     theta_error_t300: Option<Shortest>,
     concentration_error_t100: Option<Shortest>,
     concentration_error_t300: Option<Shortest>,
+    theta_time_to_10pct_all: Option<Shortest>,
+    theta_coverage_t600: Option<Shortest>,
+    theta_coverage_end: Option<Shortest>,
     plans: usize,
     plans_optimal: usize,
     plans_failed: usize,
@@ -84,6 +90,9 @@ struct RunsIn {
     theta_error_t300: Option<f64>,
     concentration_error_t100: Option<f64>,
     concentration_error_t300: Option<f64>,
+    theta_time_to_10pct_all: Option<f64>,
+    theta_coverage_t600: Option<f64>,
+    theta_coverage_end: Option<f64>,
     plans: usize,
     plans_optimal: usize,
     plans_failed: usize,
@@ -150,6 +159,9 @@ pub fn runs_csv(rows: &[SweepRow]) -> String {
             theta_error_t300: sh(r.theta_error_t300),
             concentration_error_t100: sh(r.concentration_error_t100),
             concentration_error_t300: sh(r.concentration_error_t300),
+            theta_time_to_10pct_all: sh(r.theta_time_to_10pct_all),
+            theta_coverage_t600: sh(r.theta_coverage_t600),
+            theta_coverage_end: sh(r.theta_coverage_end),
             plans: r.plans,
             plans_optimal: r.plans_optimal,
             plans_failed: r.plans_failed,
@@ -241,6 +253,9 @@ pub(crate) fn parse_runs_csv(text: &str, path: &Path) -> Result<Vec<SweepRow>, A
                 theta_error_t300: r.theta_error_t300,
                 concentration_error_t100: r.concentration_error_t100,
                 concentration_error_t300: r.concentration_error_t300,
+                theta_time_to_10pct_all: r.theta_time_to_10pct_all,
+                theta_coverage_t600: r.theta_coverage_t600,
+                theta_coverage_end: r.theta_coverage_end,
                 plans: r.plans,
                 plans_optimal: r.plans_optimal,
                 plans_failed: r.plans_failed,
@@ -289,6 +304,9 @@ mod tests {
             theta_error_t300: None,
             concentration_error_t100: Some(f64::MIN_POSITIVE),
             concentration_error_t300: None,
+            theta_time_to_10pct_all: Some(600.5),
+            theta_coverage_t600: None,
+            theta_coverage_end: Some(2.0 / 3.0),
             plans: 3,
             plans_optimal: 2,
             plans_failed: 1,
@@ -304,6 +322,7 @@ mod tests {
         assert!(text.starts_with(
             "strategy,seed,theta_error_integral,concentration_error_integral,chi3_error_integral,\
              theta_error_t100,theta_error_t300,concentration_error_t100,concentration_error_t300,\
+             theta_time_to_10pct_all,theta_coverage_t600,theta_coverage_end,\
              plans,plans_optimal,plans_failed,limit_steps,final_theta_hat\n"
         ));
         // The format the hand-written writer had: Display numbers, empty None.

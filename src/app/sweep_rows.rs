@@ -16,6 +16,12 @@ pub struct SweepRow {
     pub theta_error_t300: Option<f64>,
     pub concentration_error_t100: Option<f64>,
     pub concentration_error_t300: Option<f64>,
+    /// `RunSummary::theta_time_to_10pct_all`, s.
+    pub theta_time_to_10pct_all: Option<f64>,
+    /// `RunSummary::theta_coverage_t600`, a fraction.
+    pub theta_coverage_t600: Option<f64>,
+    /// `RunSummary::theta_coverage_end`, a fraction.
+    pub theta_coverage_end: Option<f64>,
     pub plans: usize,
     pub plans_optimal: usize,
     pub plans_failed: usize,
@@ -36,7 +42,7 @@ pub struct TimingRow {
 }
 
 /// The metrics of `summary.csv` and the box plots, in `runs.csv` column order.
-pub const METRICS: [&str; 7] = [
+pub const METRICS: [&str; 10] = [
     "theta_error_integral",
     "concentration_error_integral",
     "chi3_error_integral",
@@ -44,6 +50,9 @@ pub const METRICS: [&str; 7] = [
     "theta_error_t300",
     "concentration_error_t100",
     "concentration_error_t300",
+    "theta_time_to_10pct_all",
+    "theta_coverage_t600",
+    "theta_coverage_end",
 ];
 
 /// Metrics with a box plot `box_<metric>.png`.
@@ -65,6 +74,9 @@ impl SweepRow {
             theta_error_t300: s.theta_error_t300,
             concentration_error_t100: s.concentration_error_t100,
             concentration_error_t300: s.concentration_error_t300,
+            theta_time_to_10pct_all: s.theta_time_to_10pct_all,
+            theta_coverage_t600: s.theta_coverage_t600,
+            theta_coverage_end: s.theta_coverage_end,
             plans: s.plans,
             plans_optimal: s.plans_optimal,
             plans_failed: s.plans_failed,
@@ -83,6 +95,9 @@ impl SweepRow {
             "theta_error_t300" => self.theta_error_t300,
             "concentration_error_t100" => self.concentration_error_t100,
             "concentration_error_t300" => self.concentration_error_t300,
+            "theta_time_to_10pct_all" => self.theta_time_to_10pct_all,
+            "theta_coverage_t600" => self.theta_coverage_t600,
+            "theta_coverage_end" => self.theta_coverage_end,
             _ => None,
         }
     }

@@ -360,9 +360,9 @@ impl AdaptiveObserver {
                 self.ws.cpsi.as_ref().subrows(0, m),
                 &llt,
             )
-            .map_err(|_| ObserverError::NotPositiveDefinite {
+            .map_err(|_| ObserverError::Decomposition {
                 t: self.t,
-                lambda_min: f64::NAN,
+                what: "the leak rates' information Σ_θ⁻¹",
             })?;
         }
         self.apply_z(&llt);
@@ -439,9 +439,9 @@ impl AdaptiveObserver {
         }
         let llt = s
             .llt(Side::Lower)
-            .map_err(|_| ObserverError::NotPositiveDefinite {
+            .map_err(|_| ObserverError::Decomposition {
                 t: self.t,
-                lambda_min: f64::NAN,
+                what: "the innovation covariance S = C P₃ Cᵀ + R (P₃ is not positive definite on the sensed nodes)",
             })?;
         Ok(Some(llt))
     }
