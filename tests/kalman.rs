@@ -216,11 +216,11 @@ fn kalman_equals_a_dense_filter_of_the_augmented_state() {
     // The two filters are the same algebra (Friedland's decoupling is exact for a
     // constant θ with Ψ(0) = 0); they differ only in that RK4 of the joint Lyapunov
     // equation is not the product of RK4 of Ψ with itself: an O((ρh)⁵/120) local error,
-    // ρh ≈ 0.02 on this grid, about 3e-11 per step and 1e-8 over 400 steps (relative).
-    // 1e-6 leaves two orders of margin for round-off in the n = 81 updates.
-    assert!(worst.0 < 1e-6, "θ̂ differs by {:e} σ", worst.0);
-    assert!(worst.1 < 1e-6, "σ(θ̂) differs by {:e} relative", worst.1);
-    assert!(worst.2 < 1e-6, "ĉ differs by {:e} relative", worst.2);
+    // ρh ≈ 0.02 on this grid, about 3e-11 per step and at most 1e-8 over 400 steps
+    // (relative); measured: 3e-11 σ on θ̂, 8e-11 on σ, 1e-10 on ĉ.
+    assert!(worst.0 < 1e-8, "θ̂ differs by {:e} σ", worst.0);
+    assert!(worst.1 < 1e-8, "σ(θ̂) differs by {:e} relative", worst.1);
+    assert!(worst.2 < 1e-8, "ĉ differs by {:e} relative", worst.2);
     // And it learnt something: every θ̂ᵢ within 3σ of the truth.
     let sigma = obs.theta_filter.as_ref().unwrap().sigma().unwrap();
     for i in 0..p {

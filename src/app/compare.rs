@@ -319,7 +319,7 @@ pub fn finished_report(runs: &[StrategyRun], wall_seconds: f64, out: &Path) -> S
 /// [`summary_table`] of `(strategy name, summary)` pairs.
 pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSummary)>) -> String {
     let mut t = format!(
-        "{:<12} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11} {:>11} {:>8}\n",
+        "{:<12} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11} {:>11} {:>9} {:>7} {:>8}\n",
         "strategy",
         "∫|θ−θ̂|dt",
         "∫‖c−ĉ‖dt",
@@ -328,12 +328,14 @@ pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSumm
         "|θ−θ̂|@300",
         "‖c−ĉ‖@100",
         "‖c−ĉ‖@300",
+        "θ±10% s",
+        "2σ@end",
         "wall s"
     );
     let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
     for (name, s) in runs {
         t.push_str(&format!(
-            "{:<12} {:>12.4e} {:>12.4e} {:>12.4e} {:>11} {:>11} {:>11} {:>11} {:>8.2}\n",
+            "{:<12} {:>12.4e} {:>12.4e} {:>12.4e} {:>11} {:>11} {:>11} {:>11} {:>9} {:>7} {:>8.2}\n",
             name,
             s.theta_error_integral,
             s.concentration_error_integral,
@@ -342,6 +344,12 @@ pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSumm
             f(s.theta_error_t300),
             f(s.concentration_error_t100),
             f(s.concentration_error_t300),
+            // When every θᵢ is within 10 % for good, s (`theta_time_to_10pct_all`).
+            s.theta_time_to_10pct_all
+                .map_or("never".to_string(), |v| format!("{v:.0}")),
+            // The fraction of sources whose θᵢ is in θ̂ᵢ ± 2σᵢ at the end.
+            s.theta_coverage_end
+                .map_or("-".to_string(), |v| format!("{v:.2}")),
             s.wall_seconds
         ));
     }

@@ -53,6 +53,10 @@ pub struct CostMapInput<'a> {
     /// own representation (dense or localized): the filter engine's prior
     /// ([`super::filter`]). `None`: `p3` if given, else `p3_initial · I`.
     pub p3_start: Option<&'a dyn Covariance>,
+    /// `Σ_θ(t₀)⁻¹`, the estimator's information about the leak rates at the start of
+    /// the past horizon (`N_θ × N_θ`, in the inverse unit of θ squared; under
+    /// `observer.theta_update = "kalman"`). `None`: `I / costmap.prior_theta_variance`.
+    pub theta_information: Option<MatRef<'a, f64>>,
 }
 
 impl<'a> CostMapInput<'a> {
@@ -68,6 +72,7 @@ impl<'a> CostMapInput<'a> {
             psi: None,
             spectrum: false,
             p3_start: None,
+            theta_information: None,
         }
     }
 }
@@ -173,10 +178,41 @@ fn prior_information(
             }
         }
     }
-    for i in n..n + p {
-        pi[(i, i)] = 1.0 / settings.prior_theta_variance;
+    let info = theta_prior_information(settings, input, p);
+    for i in 0..p {
+        for j in 0..p {
+            pi[(n + i, n + j)] = info[(i, j)];
+        }
     }
     Ok(pi)
+}
+
+/// The θ block of the map's prior information: `input.theta_information`, else
+/// `I / prior_theta_variance` (`N_θ = p`).
+#[track_caller]
+pub(crate) fn theta_prior_information(
+    settings: &CostMapSettings,
+    input: &CostMapInput<'_>,
+    p: usize,
+) -> Mat<f64> {
+    match input.theta_information {
+        Some(m) => {
+            assert!(
+                m.nrows() == p && m.ncols() == p,
+                "Σ_θ⁻¹ is {}×{}, the model has {p} leak rates",
+                m.nrows(),
+                m.ncols()
+            );
+            m.to_owned()
+        }
+        None => Mat::from_fn(p, p, |a, b| {
+            if a == b {
+                1.0 / settings.prior_theta_variance
+            } else {
+                0.0
+            }
+        }),
+    }
 }
 
 /// Per-area results.

@@ -86,6 +86,9 @@ pub struct AdaptiveObserver {
     pub theta_filter: Option<ThetaFilter>,
     /// `ρ`: the relative part of each reading's noise under `kalman` (module docs).
     pub noise_relative: f64,
+    /// How often a non-definite `S` was repaired by inflating the sensed nodes'
+    /// variances (`kalman` only; [`Self::step`]'s docs).
+    pub covariance_repairs: usize,
     ws: Workspace,
     steps: usize,
 }
@@ -175,6 +178,7 @@ impl AdaptiveObserver {
             p3,
             theta_filter,
             noise_relative: 0.0,
+            covariance_repairs: 0,
             ws,
             steps: 0,
         }
@@ -423,7 +427,34 @@ impl AdaptiveObserver {
         if m == 0 || tau <= 0.0 {
             return Ok(None);
         }
-        // P Cᵀ (n × m) and S = C P Cᵀ + (R/τ) I.
+        // Innovation y − C ẑ.
+        for (k, r) in ws.rows.iter().enumerate() {
+            ws.innov[k] -= r.dot(&self.z_hat);
+        }
+        // Under `kalman` a localized P₃ that lost definiteness on the sensed nodes (the
+        // box cut-off of `covariance::localized` is not a positive-definite taper) is
+        // repaired by additive inflation of those nodes' variances, at most
+        // `MAX_REPAIRS` times, and counted; under `gradient` (the paper's scheme) it is
+        // an error as before.
+        const MAX_REPAIRS: usize = 4;
+        for attempt in 0..=MAX_REPAIRS {
+            let s = self.innovation_covariance();
+            match s.llt(Side::Lower) {
+                Ok(llt) => return Ok(Some(llt)),
+                Err(_) if per_row && attempt < MAX_REPAIRS => self.inflate_sensed(&s),
+                Err(_) => break,
+            }
+        }
+        Err(ObserverError::Decomposition {
+            t: self.t,
+            what: "the innovation covariance S = C P₃ Cᵀ + R (P₃ is not positive definite on the sensed nodes)",
+        })
+    }
+
+    /// `P Cᵀ` into the workspace and `S = C P Cᵀ + diag(R_k/τ)` for the active rows.
+    fn innovation_covariance(&mut self) -> Mat<f64> {
+        let ws = &mut self.ws;
+        let m = ws.rows.len();
         self.p3
             .times_ct(&ws.rows, ws.pct.as_mut().subcols_mut(0, m));
         let mut s = Mat::<f64>::zeros(m, m);
@@ -433,17 +464,38 @@ impl AdaptiveObserver {
             }
             s[(a, a)] += ws.rvar[a];
         }
-        // Innovation y − C ẑ.
-        for (k, r) in ws.rows.iter().enumerate() {
-            ws.innov[k] -= r.dot(&self.z_hat);
+        s
+    }
+
+    /// Raise the variance of every sensed node by `δ = 2 (|λ_min(S)| + max_k R_k/τ) /
+    /// min_k ‖C_k‖²`, enough to lift `C P Cᵀ` by more than `|λ_min(S)|` on each row.
+    fn inflate_sensed(&mut self, s: &Mat<f64>) {
+        let lmin = s
+            .self_adjoint_eigenvalues(Side::Lower)
+            .ok()
+            .and_then(|v| v.first().copied())
+            .unwrap_or(f64::NAN);
+        let rmax = self.ws.rvar.iter().fold(0.0f64, |a, v| a.max(*v));
+        let wmin = self
+            .ws
+            .rows
+            .iter()
+            .map(|r| r.iter().map(|(_, w)| w * w).sum::<f64>())
+            .filter(|v| *v > 1e-12)
+            .fold(f64::INFINITY, f64::min);
+        let delta = 2.0 * (lmin.abs().min(f64::MAX) + rmax) / wmin.max(1e-12);
+        let mut nodes: Vec<usize> = self
+            .ws
+            .rows
+            .iter()
+            .flat_map(|r| r.iter().map(|(j, _)| j))
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        if delta.is_finite() {
+            self.p3.inflate(&nodes, delta);
         }
-        let llt = s
-            .llt(Side::Lower)
-            .map_err(|_| ObserverError::Decomposition {
-                t: self.t,
-                what: "the innovation covariance S = C P₃ Cᵀ + R (P₃ is not positive definite on the sensed nodes)",
-            })?;
-        Ok(Some(llt))
+        self.covariance_repairs += 1;
     }
 
     /// `ẑ ← ẑ + K e`, `Ψ ← Ψ − K C Ψ`, `P ← P − K S Kᵀ` with `K = P Cᵀ S⁻¹`, for the

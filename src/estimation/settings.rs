@@ -4,6 +4,16 @@ use serde::{Deserialize, Serialize};
 
 use super::covariance::CovarianceChoice;
 
+/// The observer's current as a forecast of the truth's (`observer.forecast`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ForecastError {
+    /// The forecast's speed over the truth's, dimensionless (0.8: 20 % slower).
+    pub speed_factor: f64,
+    /// The forecast's direction against the truth's, degrees counter-clockwise.
+    pub rotation_deg: f64,
+}
+
 /// How `θ̂` learns from the readings.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -51,6 +61,11 @@ pub struct ObserverSettings {
     /// (`Σ_θ(0) = σ_θ(0)² I`). Left out: `sqrt(costmap.prior_theta_variance)`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theta_prior_std: Option<f64>,
+    /// Model error in the current: the observer and the cost map use the truth's
+    /// current scaled and turned by this (`process::ForecastFlow`), while the truth
+    /// keeps `process.current`. Left out: the observer knows the current.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forecast: Option<ForecastError>,
     /// `θ̂(0)` in g s⁻¹ (Table III: 0); empty means all zero.
     pub theta_initial: Vec<f64>,
     /// Observer step in s. The scheme (`estimation::observer`) treats the stiff
@@ -80,6 +95,7 @@ impl Default for ObserverSettings {
             gamma: 1.0,
             theta_update: ThetaUpdate::Gradient,
             theta_prior_std: None,
+            forecast: None,
             theta_initial: Vec::new(),
             dt: 0.1,
             covariance: CovarianceChoice::Auto,
@@ -134,6 +150,20 @@ impl ObserverSettings {
                 return Err((
                     k.into(),
                     format!("must be at most 1e150 (its square must stay finite), got {v:?}"),
+                ));
+            }
+        }
+        if let Some(f) = &self.forecast {
+            if !(f.speed_factor.is_finite() && f.speed_factor >= 0.0 && f.speed_factor <= 10.0) {
+                return Err((
+                    "forecast.speed_factor".into(),
+                    format!("must be in [0, 10] (a forecast within an order of magnitude of the truth), got {}", f.speed_factor),
+                ));
+            }
+            if !(f.rotation_deg.is_finite() && f.rotation_deg.abs() <= 180.0) {
+                return Err((
+                    "forecast.rotation_deg".into(),
+                    format!("must be in [-180, 180] degrees, got {}", f.rotation_deg),
                 ));
             }
         }

@@ -92,7 +92,7 @@ impl Session {
             .as_ref()
             .ok_or("live needs a [geo] section: positions arrive as latitude/longitude")?
             .frame();
-        let model = s.process_model();
+        let model = s.observer_model();
         let grid = model.grid;
         let dt = s.observer.dt;
         let nv = live.vehicles.len();

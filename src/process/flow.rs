@@ -186,3 +186,42 @@ mod tests {
         }
     }
 }
+
+/// A forecast of another field: its velocity scaled by `speed_factor` and turned by
+/// `rotation_rad` counter-clockwise, `u_f = speed_factor · R(rotation) · u`. The observer's
+/// current when the scenario states a forecast error (`observer.forecast`): a response
+/// only ever has a forecast, while the truth keeps the real current.
+#[derive(Clone)]
+pub struct ForecastFlow {
+    pub truth: std::sync::Arc<dyn FlowField>,
+    /// Dimensionless (0.8: 20 % slower).
+    pub speed_factor: f64,
+    /// Radians, counter-clockwise.
+    pub rotation_rad: f64,
+}
+
+impl FlowField for ForecastFlow {
+    fn velocity(&self, t: f64, p: [f64; 2]) -> [f64; 2] {
+        let [u, v] = self.truth.velocity(t, p);
+        let (s, c) = self.rotation_rad.sin_cos();
+        let k = self.speed_factor;
+        [k * (c * u - s * v), k * (s * u + c * v)]
+    }
+}
+
+#[cfg(test)]
+mod forecast_tests {
+    use super::*;
+
+    #[test]
+    fn a_forecast_turns_and_scales_the_truth() {
+        // East at 1 m/s, 20 % slower and turned 90°: north at 0.8 m/s.
+        let f = ForecastFlow {
+            truth: std::sync::Arc::new(UniformFlow { u: 1.0, v: 0.0 }),
+            speed_factor: 0.8,
+            rotation_rad: std::f64::consts::FRAC_PI_2,
+        };
+        let [u, v] = f.velocity(0.0, [0.0, 0.0]);
+        assert!(u.abs() < 1e-15 && (v - 0.8).abs() < 1e-15, "{u} {v}");
+    }
+}

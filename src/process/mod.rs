@@ -8,7 +8,7 @@ mod source;
 mod stepper;
 
 pub use advection::{cfl_dt_max, cfl_dt_max_over, Advection, FaceVelocities};
-pub use flow::{Axis, FlowField, GriddedFlow, PaperFlow, UniformFlow};
+pub use flow::{Axis, FlowField, ForecastFlow, GriddedFlow, PaperFlow, UniformFlow};
 pub use model::{
     integrate, Boundary, BoundaryCondition, Operators, ProcessModel, Rk4Workspace, SourceScaling,
 };

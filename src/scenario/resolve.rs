@@ -1,6 +1,9 @@
 //! Values a scenario leaves out that follow from others.
+use std::sync::Arc;
+
 use super::{Scenario, ScenarioError};
 use crate::estimation::{ObserverSettings, ThetaUpdate};
+use crate::process::{ForecastFlow, ProcessModel};
 
 impl Scenario {
     /// The observer's settings with what follows from the rest of the scenario filled
@@ -42,5 +45,21 @@ impl Scenario {
         self.resolved_observer("scenario").unwrap_or_else(|e| {
             panic!("the scenario changed since it was validated and is no longer valid: {e}")
         })
+    }
+}
+
+impl Scenario {
+    /// The observer's process model: the truth's, with the current of
+    /// `observer.forecast` when the scenario states one (the cost map plans on it too).
+    pub fn observer_model(&self) -> ProcessModel {
+        let mut m = self.process_model();
+        if let Some(f) = &self.observer.forecast {
+            m.flow = Arc::new(ForecastFlow {
+                truth: m.flow.clone(),
+                speed_factor: f.speed_factor,
+                rotation_rad: f.rotation_deg.to_radians(),
+            });
+        }
+        m
     }
 }

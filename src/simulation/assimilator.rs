@@ -147,8 +147,9 @@ impl Assimilator {
     /// At a planner tick `t = j D_t`: keep `P₃(t)` for the map's prior at a later
     /// `t₀ = t − T_H`, and drop what is older than this tick's `t₀`.
     pub fn push_prior(&mut self, t: f64) {
-        self.p3_hist
-            .push_back((t, horizon_prior(&*self.obs.p3, self.uses_filter)));
+        let mut prior = horizon_prior(&*self.obs.p3, self.uses_filter);
+        prior.theta_information = self.obs.theta_filter.as_ref().map(|f| f.info.clone());
+        self.p3_hist.push_back((t, prior));
         let t0 = (t - self.t_past).max(0.0);
         while self.p3_hist.len() > 1 && self.p3_hist[1].0 <= t0 + 1e-9 {
             self.p3_hist.pop_front();
@@ -174,6 +175,7 @@ impl Assimilator {
             past: &past[from..],
             prior_p3: prior.and_then(|m| m.dense.as_ref()),
             prior_cov: prior.and_then(|m| m.cov.as_deref()),
+            prior_theta_information: prior.and_then(|m| m.theta_information.as_ref()),
             p3: &*self.obs.p3,
             psi: &self.obs.psi,
         }
@@ -235,6 +237,8 @@ pub(crate) struct HorizonPrior {
     /// For the filter engine (`PlanContext::prior_cov`): a copy in its own
     /// representation, `O(n·(2L+1)²)` when localized.
     pub cov: Option<Box<dyn Covariance>>,
+    /// `Σ_θ(τ)⁻¹` under `kalman` (`PlanContext::prior_theta_information`).
+    pub theta_information: Option<Mat<f64>>,
 }
 
 /// The [`HorizonPrior`] of `p3` for the engine `uses_filter` selects.
@@ -243,6 +247,7 @@ pub(crate) fn horizon_prior(p3: &dyn Covariance, uses_filter: bool) -> HorizonPr
         return HorizonPrior {
             dense: None,
             cov: Some(p3.clone_box()),
+            theta_information: None,
         };
     }
     HorizonPrior {
@@ -251,5 +256,6 @@ pub(crate) fn horizon_prior(p3: &dyn Covariance, uses_filter: bool) -> HorizonPr
             .cloned()
             .or_else(|| (p3.n() <= DENSE_PRIOR_MAX_STATES).then(|| p3.to_dense())),
         cov: None,
+        theta_information: None,
     }
 }

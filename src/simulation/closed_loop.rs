@@ -69,7 +69,11 @@ pub fn run(
     let mut fleet = Fleet::new(s, strategy)?;
     let mut sensor = Sensor::new(s, truth.model.grid, opts);
     let rows = fleet.q.len() * s.sensing.model.rows_per_sensor();
-    let mut asm = Assimilator::new(s, truth.model.clone(), rows);
+    let observer_model = match s.observer.forecast {
+        Some(_) => s.observer_model(),
+        None => truth.model.clone(),
+    };
+    let mut asm = Assimilator::new(s, observer_model, rows);
     asm.start(sensor.measure(&fleet.q, &truth.c));
     let mut rec = Recorder::new(s, &truth, &fleet);
     let info = RunInfo {
@@ -489,6 +493,7 @@ impl Recorder {
         let obs = asm.observer();
         let sm = &mut self.summary;
         sm.final_theta_std = asm.theta_std();
+        sm.covariance_repairs = obs.covariance_repairs;
         sm.theta_coverage_end = ThetaAccuracy::coverage(theta, &obs.theta_hat, &sm.final_theta_std);
         sm.theta_time_to_10pct = self.accuracy.time_to_10pct();
         sm.theta_time_to_10pct_all = sm

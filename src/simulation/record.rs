@@ -99,6 +99,9 @@ pub struct RunSummary {
     pub theta_coverage_t600: Option<f64>,
     /// The same at the end of the run.
     pub theta_coverage_end: Option<f64>,
+    /// Reading sets at which a localized `P₃` that had lost definiteness on the sensed
+    /// nodes was repaired by inflation (`estimation::observer`, `kalman` only).
+    pub covariance_repairs: usize,
 }
 
 /// Tracks when each `θ̂ᵢ` came within 10 % of `θᵢ` for good, and the ±2σ coverage

@@ -34,6 +34,9 @@ pub struct PlanContext<'a> {
     pub prior_p3: Option<&'a Mat<f64>>,
     /// The same `P₃(t₀)` in its own representation, for the filter engine.
     pub prior_cov: Option<&'a dyn Covariance>,
+    /// `Σ_θ(t₀)⁻¹`, the estimator's information about θ at `t₀` (under
+    /// `observer.theta_update = "kalman"`; `None`: the map's fixed prior).
+    pub prior_theta_information: Option<&'a Mat<f64>>,
     /// The observer's `P₃(t)` and `Ψ(t)` now.
     pub p3: &'a dyn Covariance,
     pub psi: &'a Mat<f64>,

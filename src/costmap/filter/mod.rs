@@ -34,7 +34,9 @@ use rayon::prelude::*;
 
 use self::patch::{AreaPatch, Scratch};
 use self::window::{rk4_psi, rk4_step_max, window_prior};
-use super::approximator::{psi_at_steps, sensitivity_values, CostMapInput, CostMapOutput};
+use super::approximator::{
+    psi_at_steps, sensitivity_values, theta_prior_information, CostMapInput, CostMapOutput,
+};
 use super::gramian::{area_rows, past_weights, quadrature};
 use super::map::{CostMap, CostMapError};
 use super::settings::{CostMapSettings, Measure};
@@ -153,7 +155,7 @@ fn horizon_filters(
         model,
         start_covariance(input)?,
         input.samples,
-        settings.prior_theta_variance,
+        theta_prior_information(settings, input, model.n_theta()),
         t0,
         t,
     )?;

@@ -14,7 +14,8 @@
 //! between samples   Ṗ_z = A P_z + P_z Aᵀ,   Ψ̇_w = A Ψ_w + B                (Q = 0)
 //! at sample i       S = C P_z Cᵀ + I/ω_i,   K = P_z Cᵀ S⁻¹,   H = C Ψ_w
 //!                   Σ_θ⁻¹ ← Σ_θ⁻¹ + Hᵀ S⁻¹ H,   Ψ_w ← Ψ_w − K H,   P_z ← P_z − K C P_z
-//! start (t₀)        P_z = P₃(t₀),   Ψ_w = 0,   Σ_θ = σ_θ² I
+//! start (t₀)        P_z = P₃(t₀),   Ψ_w = 0,   Σ_θ = Σ_θ(t₀) (the estimator's, under
+//!                   `kalman`) or σ_θ² I
 //! ```
 //!
 //! and the joint covariance of `(c(t), θ)` is `[[P_z + Ψ_w Σ_θ Ψ_wᵀ, Ψ_w Σ_θ],
@@ -32,6 +33,7 @@ use faer::{Mat, Side};
 
 use super::super::gramian::past_weights;
 use super::super::map::CostMapError;
+use crate::estimation::two_stage::add_information;
 use crate::estimation::Covariance;
 use crate::process::{Operators, ProcessModel};
 use crate::sensing::{MeasurementMatrix, SensorRow};
@@ -110,17 +112,20 @@ pub(crate) fn window_prior(
     model: &ProcessModel,
     mut p_z: Box<dyn Covariance>,
     samples: &[(f64, MeasurementMatrix)],
-    prior_theta_variance: f64,
+    theta_information: Mat<f64>,
     t0: f64,
     t: f64,
 ) -> Result<WindowPrior, CostMapError> {
     let (n, p) = (model.n_states(), model.n_theta());
     assert_eq!(p_z.n(), n, "P₃(t₀) has {} states, the model {n}", p_z.n());
     let mut psi_w = Mat::<f64>::zeros(n, p);
-    let mut info = Mat::<f64>::zeros(p, p);
-    for i in 0..p {
-        info[(i, i)] = 1.0 / prior_theta_variance;
-    }
+    assert!(
+        theta_information.nrows() == p && theta_information.ncols() == p,
+        "Σ_θ(t₀)⁻¹ is {}×{}, the model has {p} leak rates",
+        theta_information.nrows(),
+        theta_information.ncols()
+    );
+    let mut info = theta_information;
     let mut ops = [
         model.operators(t0),
         model.operators(t0),
@@ -180,9 +185,9 @@ pub(crate) fn window_prior(
                 "the past sample at t = {tau} s: C P₃ Cᵀ + I/ω is not positive definite ({e:?})"
             ))
         })?;
-        // Σ_θ⁻¹ += Hᵀ S⁻¹ H.
-        let sih = llt.solve(h.as_ref());
-        info += h.transpose() * &sih;
+        // Σ_θ⁻¹ += Hᵀ S⁻¹ H (the two-stage filter's θ information, shared with the
+        // observer's `kalman` update).
+        add_information(&mut info, h.as_ref(), &llt);
         // K = P Cᵀ S⁻¹; Ψ_w −= K H; P_z −= K (P Cᵀ)ᵀ.
         let k = llt.solve(pct.transpose()).transpose().to_owned();
         psi_w -= &k * &h;

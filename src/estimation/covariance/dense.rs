@@ -113,6 +113,12 @@ impl Covariance for DenseCovariance {
         }
     }
 
+    fn inflate(&mut self, nodes: &[usize], delta: f64) {
+        for &i in nodes {
+            self.p[(i, i)] += delta;
+        }
+    }
+
     fn check(&self) -> Result<f64, f64> {
         let lmin = self
             .p

@@ -331,6 +331,13 @@ impl Covariance for LocalizedCovariance {
         }
     }
 
+    fn inflate(&mut self, nodes: &[usize], delta: f64) {
+        let r = self.per_row();
+        for &i in nodes {
+            self.data[i * r + r / 2] += delta;
+        }
+    }
+
     fn check(&self) -> Result<f64, f64> {
         let r = self.per_row();
         let mut lo = f64::INFINITY;

@@ -75,6 +75,11 @@ pub trait Covariance: Send + Sync {
     /// `diag P₃` into `out` (`n`).
     fn diagonal(&self, out: &mut [f64]);
 
+    /// `P₃[i, i] += delta` for each `i` in `nodes` (additive covariance inflation; the
+    /// observer's repair of a localized `P₃` that lost definiteness on the sensed
+    /// nodes).
+    fn inflate(&mut self, nodes: &[usize], delta: f64);
+
     /// The check run every 50 observer steps: `Ok(v)` with a positive `v`, or
     /// `Err(v)` with the offending value. Dense: the smallest eigenvalue; localized:
     /// the smallest diagonal entry (an eigenvalue check is `O(n³)`).

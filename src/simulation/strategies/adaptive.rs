@@ -81,6 +81,7 @@ impl CostSource for GramianCost {
         input.p3_initial = self.p3_initial;
         input.psi = Some(ctx.psi.as_ref());
         input.p3_start = ctx.prior_cov;
+        input.theta_information = ctx.prior_theta_information.map(|m| m.as_ref());
         let out = cost_map(settings, &input).map_err(|e| e.to_string())?;
         let note = match (out.status, out.diagnostics.range) {
             (CostMapStatus::Finite, Some((lo, hi))) => format!("U in [{lo:.3e}, {hi:.3e}]"),
