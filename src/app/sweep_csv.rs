@@ -328,7 +328,7 @@ mod tests {
         // The format the hand-written writer had: Display numbers, empty None.
         let line = text.lines().nth(1).unwrap();
         let expected = format!(
-            "adaptive:log_det,0,0.1,0.0000001,12345.678,1,,{},,3,2,1,0,0.5;-2;{}",
+            "adaptive:log_det,0,0.1,0.0000001,12345.678,1,,{},,600.5,,0.6666666666666666,3,2,1,0,0.5;-2;{}",
             f64::MIN_POSITIVE,
             1e300
         );
