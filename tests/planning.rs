@@ -713,7 +713,7 @@ fn paper_size_timings() {
         }
         let req = PlanRequest::new(map, vec![(1, 1), (2, 2)]);
         let mut js = Vec::new();
-        for backend in [Backend::Highs, Backend::Microlp, Backend::Exact] {
+        for backend in milp_backends().into_iter().chain([Backend::Exact]) {
             let settings = PlannerSettings {
                 backend,
                 time_limit_s: 60.0,

@@ -53,8 +53,8 @@ use super::settings::{Backend, PlannerSettings};
 use super::Planner;
 use crate::costmap::{Area, CostMap};
 
-/// MILP planner for (42); the backend is `settings.backend` (`Exact` is treated as
-/// `Highs` here; use [`super::planner_for`] to get the exact planner).
+/// MILP planner for (42); the solver is `settings.backend` ([`Self::backend`]; use
+/// [`super::planner_for`] to get the fleet or the exact planner).
 #[derive(Clone, Debug)]
 pub struct MilpPlanner {
     settings: PlannerSettings,
@@ -65,10 +65,15 @@ impl MilpPlanner {
         Self { settings }
     }
 
-    /// The solver that actually runs: HiGHS only when compiled with feature `highs`.
+    /// The solver that runs. `Microlp` and `Highs` are taken as asked: a build without
+    /// the `highs` feature refuses `Highs` (settings validation fails, and [`Planner::plan`]
+    /// answers [`PlanStatus::Invalid`] naming the feature), it never substitutes
+    /// microlp. `Fleet` and `Exact` are not MILP solvers; for them this planner uses
+    /// its default solver, HiGHS when compiled in and microlp otherwise.
     pub fn backend(&self) -> Backend {
         match self.settings.backend {
             Backend::Microlp => Backend::Microlp,
+            Backend::Highs => Backend::Highs,
             _ if cfg!(feature = "highs") => Backend::Highs,
             _ => Backend::Microlp,
         }
@@ -424,7 +429,13 @@ impl Planner for MilpPlanner {
         let raw = match backend {
             #[cfg(feature = "highs")]
             Backend::Highs => solve_highs(model, &self.settings, warm),
-            _ => solve_microlp(model, &self.settings, warm),
+            Backend::Microlp => solve_microlp(model, &self.settings, warm),
+            // `backend()` returns only MILP solvers, and validation above refuses one
+            // that is not compiled in; answer rather than substitute if that changes.
+            other => {
+                let msg = format!("backend {} is not available in this build", other.name());
+                return PlanOutcome::without_plan(PlanStatus::Invalid(msg), other, t0.elapsed());
+            }
         };
         let mut out = PlanOutcome::without_plan(raw.status, backend, t0.elapsed());
         out.mip_gap = raw.gap;

@@ -53,7 +53,7 @@ pub use milp::MilpPlanner;
 pub use outcome::{PlanOutcome, PlanSource, PlanStatus, SearchStats};
 pub use receding::RecedingPlanner;
 pub use request::{PlanRequest, RequestError};
-pub use settings::{Backend, PlannerSettings, SettingsError};
+pub use settings::{Backend, PlannerSettings, SettingsError, MAX_TIME_LIMIT_S};
 
 /// A trajectory planner for (42). Never panics on infeasible or invalid input: the
 /// outcome's status says what happened.

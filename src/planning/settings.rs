@@ -12,9 +12,9 @@ pub enum Backend {
     /// and bound over conflicts, for any number of UAVs. The default.
     Fleet,
     /// HiGHS branch and cut through `good_lp` (opt-in crate feature `highs`, which needs
-    /// cmake and libclang); a cross-check of the fleet planner. Without the feature a
-    /// request for it is answered by microlp, and the outcome records the backend that
-    /// actually ran.
+    /// cmake and libclang); a cross-check of the fleet planner. In a build without the
+    /// feature, asking for it is an error ([`PlannerSettings::validate`]), never a
+    /// silent substitute.
     Highs,
     /// microlp, the pure-Rust MILP solver in `good_lp` (always compiled).
     Microlp,
@@ -57,7 +57,8 @@ pub struct PlannerSettings {
     /// replan for several UAVs.)
     pub terminal_continuation: bool,
     /// Collision avoidance: two UAVs are at least this many areas apart (L∞) at every
-    /// planned step. Default 2 (never the same or adjacent areas); 0 disables it.
+    /// planned step. Default 2 (never the same or adjacent areas); at least 1 (two UAVs
+    /// never share an area: the planners' conflict windows are built on that).
     pub separation: usize,
     /// Areas no UAV may enter at any planned step (1-based `(m, n)`).
     pub no_fly: Vec<Area>,
@@ -88,8 +89,36 @@ pub struct SettingsError {
     pub reason: String,
 }
 
+/// Largest `time_limit_s`, s (about 32 years, longer than any run). Every solve
+/// turns the limit into a `std::time::Duration` and a deadline `Instant::now() +
+/// limit`; far below this both stay representable (a `Duration` holds up to about
+/// 1.8·10¹⁹ s, and `Instant` arithmetic panics on overflow).
+pub const MAX_TIME_LIMIT_S: f64 = 1e9;
+
+impl Backend {
+    /// The lowercase name used in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Fleet => "fleet",
+            Backend::Highs => "highs",
+            Backend::Microlp => "microlp",
+            Backend::Exact => "exact",
+        }
+    }
+
+    /// The crate feature this backend needs and this build lacks, if any.
+    pub fn missing_feature(self) -> Option<&'static str> {
+        match self {
+            Backend::Highs if !cfg!(feature = "highs") => Some("highs"),
+            _ => None,
+        }
+    }
+}
+
 impl PlannerSettings {
-    /// Check every field; the error names the key path of the first wrong one.
+    /// Check every field; the error names the key path of the first wrong one. A
+    /// backend that is not compiled into this build is an error that names the
+    /// feature to build with.
     pub fn validate(&self) -> Result<(), SettingsError> {
         let err = |field: &str, reason: String| {
             Err(SettingsError {
@@ -97,13 +126,37 @@ impl PlannerSettings {
                 reason,
             })
         };
-        if !(self.time_limit_s.is_finite() && self.time_limit_s > 0.0) {
+        if let Some(feature) = self.backend.missing_feature() {
+            return err(
+                "backend",
+                format!(
+                    "= \"{}\" is not compiled into this build: build with \
+                     `cargo build --features {feature}` (HiGHS needs cmake and libclang), \
+                     or choose \"fleet\", \"exact\" or \"microlp\"",
+                    self.backend.name()
+                ),
+            );
+        }
+        if !(self.time_limit_s.is_finite()
+            && self.time_limit_s > 0.0
+            && self.time_limit_s <= MAX_TIME_LIMIT_S)
+        {
             return err(
                 "time_limit_s",
                 format!(
-                    "= {} must be a positive number of seconds",
+                    "= {:?} must be a positive number of seconds, at most {MAX_TIME_LIMIT_S:e} \
+                     (about 32 years; the deadline of a solve must fit a std Duration and \
+                     an Instant)",
                     self.time_limit_s
                 ),
+            );
+        }
+        if self.separation == 0 {
+            return err(
+                "separation",
+                "= 0: two UAVs would be allowed into one area; the separation is at least 1 \
+                 (the planners' conflict windows assume it)"
+                    .into(),
             );
         }
         if !(self.mip_rel_gap.is_finite() && (0.0..1.0).contains(&self.mip_rel_gap)) {
@@ -134,5 +187,66 @@ impl PlannerSettings {
     /// The anti-winding threshold in force, `None` when disabled.
     pub(crate) fn winding(&self) -> Option<usize> {
         self.anti_winding.filter(|&d| d > 0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(s: PlannerSettings) -> String {
+        s.validate().unwrap_err().field
+    }
+
+    #[test]
+    fn the_default_is_valid_and_bad_fields_are_named() {
+        assert!(PlannerSettings::default().validate().is_ok());
+        let d = PlannerSettings::default;
+        assert_eq!(
+            field_of(PlannerSettings {
+                separation: 0,
+                ..d()
+            }),
+            "separation"
+        );
+        for t in [
+            0.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            1e300,
+            MAX_TIME_LIMIT_S * 2.0,
+        ] {
+            assert_eq!(
+                field_of(PlannerSettings {
+                    time_limit_s: t,
+                    ..d()
+                }),
+                "time_limit_s",
+                "{t}"
+            );
+        }
+        // The largest limit accepted still makes a deadline.
+        let limit = std::time::Duration::from_secs_f64(MAX_TIME_LIMIT_S);
+        assert!(std::time::Instant::now().checked_add(limit).is_some());
+    }
+
+    #[test]
+    fn highs_is_refused_exactly_when_it_is_not_compiled_in() {
+        let s = PlannerSettings {
+            backend: Backend::Highs,
+            ..PlannerSettings::default()
+        };
+        match s.validate() {
+            Ok(()) => assert!(cfg!(feature = "highs")),
+            Err(e) => {
+                assert!(!cfg!(feature = "highs"));
+                assert_eq!(e.field, "backend");
+                assert!(e.reason.contains("cargo build --features highs"), "{e}");
+            }
+        }
+        for b in [Backend::Fleet, Backend::Microlp, Backend::Exact] {
+            assert_eq!(b.missing_feature(), None);
+        }
     }
 }
