@@ -35,8 +35,8 @@ pub use error_dynamics::{
 };
 pub use fixed::FixedReference;
 pub use params::{
-    UavParams, UavState, TABLE_I_DAMPING, TABLE_I_INITIAL_STATES, TABLE_I_K_DER, TABLE_I_K_PRO,
-    TABLE_I_LAMBDA, TABLE_I_MASS,
+    UavParams, UavState, MAX_MASS, MAX_SPEED, TABLE_I_DAMPING, TABLE_I_INITIAL_STATES,
+    TABLE_I_K_DER, TABLE_I_K_PRO, TABLE_I_LAMBDA, TABLE_I_MASS,
 };
 pub use reference::{RefState, Reference};
 pub use spline::{SplineReference, SplineStart, Waypoint};
