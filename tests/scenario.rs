@@ -95,3 +95,205 @@ fn non_increasing_waypoint_times_are_rejected() {
     let e = err_of(&t);
     assert!(e.contains("sources[1].track.times[2]"), "{e}");
 }
+
+/// Every scenario shipped under `scenarios/` (and its sub-folders) loads.
+#[test]
+fn every_shipped_scenario_loads() {
+    fn tomls(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                tomls(&p, out);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    tomls(
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios")),
+        &mut files,
+    );
+    files.sort();
+    assert!(files.len() >= 10, "{files:?}");
+    for f in &files {
+        // The NetCDF forcing of the geographic example needs the `netcdf` feature.
+        let needs_netcdf = std::fs::read_to_string(f).unwrap().contains("\"netcdf\"");
+        if needs_netcdf && !cfg!(feature = "netcdf") {
+            continue;
+        }
+        if let Err(e) = Scenario::load(f) {
+            panic!("{}: {e}", f.display());
+        }
+    }
+}
+
+/// `(key, reason)` of the error a paper scenario with `edit` applied gets.
+fn invalid(edit: impl FnOnce(&mut toml::Table)) -> (String, String) {
+    let mut doc: toml::Table = toml::from_str(&paper_text()).unwrap();
+    edit(&mut doc);
+    match Scenario::from_toml_str(&toml::to_string(&doc).unwrap(), "test.toml") {
+        Err(spillsense::scenario::ScenarioError::Invalid { key, reason, .. }) => (key, reason),
+        Err(e) => panic!("expected a key error, got {e}"),
+        Ok(_) => panic!("expected an error"),
+    }
+}
+
+fn section<'a>(doc: &'a mut toml::Table, name: &str) -> &'a mut toml::Table {
+    doc.get_mut(name).unwrap().as_table_mut().unwrap()
+}
+
+fn uav(doc: &mut toml::Table, i: usize) -> &mut toml::Table {
+    doc.get_mut("uavs").unwrap().as_array_mut().unwrap()[i]
+        .as_table_mut()
+        .unwrap()
+}
+
+fn pair(a: f64, b: f64) -> toml::Value {
+    toml::Value::Array(vec![toml::Value::Float(a), toml::Value::Float(b)])
+}
+
+#[test]
+fn vehicle_parameters_are_checked_with_their_key() {
+    let (k, r) = invalid(|d| {
+        section(d, "vehicle").insert("mass".into(), pair(0.0, 30.0));
+    });
+    assert_eq!(k, "vehicle.mass[0]", "{r}");
+    let (k, r) = invalid(|d| {
+        section(d, "vehicle").insert("mass".into(), pair(30.0, 1e300));
+    });
+    assert!(
+        k == "vehicle.mass[1]" && r.contains("heavier than any aircraft"),
+        "{k}: {r}"
+    );
+    // A gain that makes the UAV's RK4 step at observer.dt unstable (NaN positions).
+    let (k, r) = invalid(|d| {
+        section(d, "vehicle").insert("k_der".into(), pair(6.2835, 1e300));
+    });
+    assert!(
+        k == "vehicle.k_der[1]" && r.contains("unstable"),
+        "{k}: {r}"
+    );
+    let (k, r) = invalid(|d| {
+        section(d, "vehicle").insert("damping".into(), pair(1e6, 1.0));
+    });
+    assert!(
+        k == "vehicle.damping[0]" && r.contains("observer.dt"),
+        "{k}: {r}"
+    );
+    // Λ too large for K_pro: V₁ of (46) no longer decreases along (17).
+    let (k, r) = invalid(|d| {
+        section(d, "vehicle").insert("lambda".into(), pair(0.001, 1.0));
+    });
+    assert!(k == "vehicle.lambda[1]" && r.contains("(46)"), "{k}: {r}");
+    // The same checks for a UAV's own parameters.
+    let (k, _) = invalid(|d| {
+        let mut p = toml::Table::new();
+        p.insert("mass".into(), pair(30.0, f64::NAN));
+        uav(d, 1).insert("params".into(), toml::Value::Table(p));
+    });
+    assert_eq!(k, "uavs[1].params.mass[1]");
+}
+
+#[test]
+fn uav_starts_and_speeds_are_checked() {
+    let (k, r) = invalid(|d| {
+        uav(d, 1).insert("q0".into(), pair(100.0, 600.0));
+    });
+    assert!(
+        k == "uavs[1].q0" && r.contains("outside the domain"),
+        "{k}: {r}"
+    );
+    let (k, r) = invalid(|d| {
+        uav(d, 1).insert("q0".into(), pair(25.0, 25.0));
+    });
+    assert!(k == "uavs[1].q0" && r.contains("uavs[0]"), "{k}: {r}");
+    let (k, r) = invalid(|d| {
+        uav(d, 0).insert("r0".into(), pair(300.0, 300.0));
+    });
+    assert!(
+        k == "uavs[0].r0" && r.contains("speed of sound"),
+        "{k}: {r}"
+    );
+}
+
+#[test]
+fn planner_and_cost_map_settings_are_checked() {
+    let (k, _) = invalid(|d| {
+        section(d, "planner").insert("separation".into(), toml::Value::Integer(0));
+    });
+    assert_eq!(k, "planner.separation");
+    for t in [1e300, 1e19, f64::INFINITY] {
+        let (k, r) = invalid(|d| {
+            section(d, "planner").insert("time_limit_s".into(), toml::Value::Float(t));
+        });
+        assert!(
+            k == "planner.time_limit_s" && r.contains("Duration"),
+            "{k}: {r}"
+        );
+    }
+    let (k, r) = invalid(|d| {
+        section(d, "costmap").insert("dt_plan".into(), toml::Value::Float(1e300));
+    });
+    assert!(k == "costmap.dt_plan" && r.contains("t_end"), "{k}: {r}");
+    let (k, _) = invalid(|d| {
+        section(d, "costmap").insert("quadrature_dt".into(), toml::Value::Float(1e-4));
+    });
+    assert_eq!(k, "costmap.quadrature_dt");
+}
+
+/// A backend this build lacks is an error that names the feature, at load and in
+/// `spillsense plan`, never a silent substitute.
+#[test]
+fn a_backend_that_is_not_compiled_in_is_an_error_naming_its_feature() {
+    use spillsense::planning::{run_plan_cli, Backend, PlannerSettings};
+    if cfg!(feature = "highs") {
+        return;
+    }
+    let (k, r) = invalid(|d| {
+        section(d, "planner").insert("backend".into(), toml::Value::String("highs".into()));
+    });
+    assert!(
+        k == "planner.backend" && r.contains("cargo build --features highs"),
+        "{k}: {r}"
+    );
+    let settings = PlannerSettings {
+        backend: Backend::Highs,
+        ..PlannerSettings::default()
+    };
+    let e = run_plan_cli(
+        std::path::Path::new("no-such-cost.csv"),
+        &[(1, 1)],
+        &[],
+        &settings,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("backend") && e.contains("cargo build --features highs"),
+        "{e}"
+    );
+}
+
+#[test]
+fn observer_and_sensing_magnitudes_are_checked() {
+    for (key, v) in [
+        ("p3_initial", 1e300),
+        ("q", 1e300),
+        ("r", 1e-300),
+        ("gamma", 1e300),
+    ] {
+        let (k, _) = invalid(|d| {
+            section(d, "observer").insert(key.into(), toml::Value::Float(v));
+        });
+        assert_eq!(k, format!("observer.{key}"));
+    }
+    let (k, _) = invalid(|d| {
+        section(d, "observer").insert("dt".into(), toml::Value::Float(1e-300));
+    });
+    assert_eq!(k, "observer.dt");
+    let (k, _) = invalid(|d| {
+        section(d, "sensing").insert("noise_std".into(), toml::Value::Float(1e300));
+    });
+    assert_eq!(k, "sensing.noise_std");
+}

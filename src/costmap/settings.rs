@@ -139,6 +139,19 @@ impl CostMapSettings {
                 return Err((k.into(), format!("must be positive and finite, got {v}")));
             }
         }
+        // The prior information I/σ_θ² and the covariance (I/σ_θ² + …)⁻¹ are both
+        // formed (the map's prior Π, θ̂'s standard deviation): σ_θ² within
+        // [1e-100, 1e100] keeps both finite and non-zero.
+        let var = self.prior_theta_variance;
+        if !(1e-100..=1e100).contains(&var) {
+            return Err((
+                "prior_theta_variance".into(),
+                format!(
+                    "{var} (g/s)² is outside [1e-100, 1e100]: its inverse is the prior \
+                     information, and both must stay representable"
+                ),
+            ));
+        }
         if !(self.t_past.is_finite() && self.t_past >= 0.0) {
             return Err((
                 "t_past".into(),

@@ -3,15 +3,22 @@
 //! Loading is two steps: deserialisation (`deny_unknown_fields` everywhere, so an
 //! unknown or misspelt key is an error, and `serde_path_to_error` gives the key path of
 //! a wrong type) and [`Scenario::validate`], which checks values and their relations
-//! (spacing positive, grid large enough, sources inside the domain, times ordered, …).
-//! Every error names the file, the key path and the reason; nothing panics on input.
+//! (spacing positive, grid large enough, sources inside the domain, times ordered,
+//! vehicle parameters that keep the controller and its step stable, UAV starts inside
+//! the domain, observer and noise magnitudes that keep `P₃` representable, a planner
+//! backend this build has, …) against bounds that state their reason.
+//! Every error names the file, the key path and the reason; nothing panics on input,
+//! and a scenario that loads runs with finite outputs (`tests/mutation.rs`).
+mod field_error;
 mod gridded_csv;
 mod spec;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
+pub use field_error::FieldError;
 pub use spec::*;
+pub use validate::bounds;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {

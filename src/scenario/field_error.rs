@@ -1,0 +1,73 @@
+//! [`FieldError`]: one field of a settings document with a value outside its range.
+//!
+//! The scenario's section checks (`validate/`) return it with the full key path
+//! (`vehicle.mass[0]`, `uavs[1].q0`, `planner.separation`); the loader turns it into
+//! [`super::ScenarioError::Invalid`] with the file name. Settings types whose own
+//! `validate()` reports a key relative to their section ([`SettingsError`],
+//! [`VehicleError::InvalidParam`], the `(key, reason)` pairs of the observer and the
+//! cost map) convert into it with [`FieldError::within`].
+use crate::planning::SettingsError;
+use crate::vehicle::VehicleError;
+
+/// A field and why its value is refused.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{path}`: {reason}")]
+pub struct FieldError {
+    /// Key path of the field, e.g. `vehicle.mass[0]` or `planner.time_limit_s`.
+    pub path: String,
+    /// What is wrong with the value, and the bound it breaks.
+    pub reason: String,
+}
+
+impl FieldError {
+    pub fn new(path: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            path: path.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The same error with its path inside `section` (`mass[0]` → `vehicle.mass[0]`).
+    pub fn within(self, section: &str) -> Self {
+        let path = if section.is_empty() {
+            self.path
+        } else if self.path.is_empty() {
+            section.to_string()
+        } else {
+            format!("{section}.{}", self.path)
+        };
+        Self { path, ..self }
+    }
+}
+
+impl From<(String, String)> for FieldError {
+    fn from((path, reason): (String, String)) -> Self {
+        Self { path, reason }
+    }
+}
+
+impl From<SettingsError> for FieldError {
+    fn from(e: SettingsError) -> Self {
+        Self::new(e.field, e.reason)
+    }
+}
+
+impl From<VehicleError> for FieldError {
+    /// A parameter error keeps its field; any other vehicle error has no field of its own.
+    fn from(e: VehicleError) -> Self {
+        match e {
+            VehicleError::InvalidParam { field, reason } => Self::new(field, reason),
+            other => Self::new("", other.to_string()),
+        }
+    }
+}
+
+/// `v` for a message: as written when moderate (`0.1`, `30`, `-1`), in exponent form
+/// when huge or tiny (`1e300`, not three hundred digits).
+pub(crate) fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}

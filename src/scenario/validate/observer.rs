@@ -1,0 +1,167 @@
+//! `sensing` and `observer`: the measurement noise and the observer's magnitudes, in
+//! ranges that keep `P₃` and the estimates representable.
+//!
+//! The observer's own keys are checked in [`Scenario::check_observer`] alone, so that
+//! a new key of the section is checked in one place.
+use super::super::field_error::num;
+use super::super::Scenario;
+use super::process::MAX_LEAK_RATE;
+use super::{magnitude_at_most, non_negative, Checked, FieldError, MAX_MAGNITUDE, MAX_STEPS};
+
+/// Largest `P₃ τ / r` (`τ = observer.dt / 2`, the measurement half-step of the
+/// observer's splitting): the measurement update takes `P₃` down to about `R₃/τ` in
+/// the measured directions by subtracting a matrix of `P₃`'s own size (`P₃ − K S Kᵀ`,
+/// `S = C P₃ Cᵀ + R₃/τ`), and so loses `log₁₀(P₃τ/r)` of the 16 digits of an `f64`.
+/// Giving up at most 12 keeps `S` and the updated `P₃` numerically positive definite
+/// (measured on the paper scenario: `P₃τ/r = 5·10¹⁰` runs, `5·10¹⁸` turns `P₃` into NaN
+/// within a step).
+pub const MAX_P3_TAU_OVER_R: f64 = 1e12;
+
+/// Smallest `observer.r`: `R₃⁻¹ = I/r` multiplies `P₃` twice in (34) (`P₃CᵀR₃⁻¹CP₃`)
+/// and the information `dt ΨᵀCᵀR₃⁻¹CΨ` about `θ`; `r ≥ 10⁻¹⁰⁰` keeps `1/r` within
+/// [`MAX_MAGNITUDE`].
+pub const MIN_R: f64 = 1.0 / MAX_MAGNITUDE;
+
+impl Scenario {
+    pub(super) fn check_sensing(&self) -> Checked {
+        let s = &self.sensing;
+        non_negative("sensing.noise_std", s.noise_std)?;
+        magnitude_at_most(
+            "sensing.noise_std",
+            s.noise_std,
+            MAX_MAGNITUDE,
+            "the noise enters the estimate, whose error is squared in ‖c − ĉ‖₂",
+        )?;
+        if !(0.0..1.0).contains(&s.dropout) {
+            return Err(FieldError::new(
+                "sensing.dropout",
+                format!("is a probability in [0, 1), got {}", s.dropout),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `observer`: positive, finite scales ([`crate::estimation::ObserverSettings::validate`]),
+    /// then the bounds that keep `P₃` (34) and the updates of `θ̂` (24) representable,
+    /// the step against the run, and `θ̂(0)` against the sources.
+    pub(super) fn check_observer(&self) -> Checked {
+        let o = &self.observer;
+        o.validate()
+            .map_err(|e| FieldError::from(e).within("observer"))?;
+        for (key, v, why) in [
+            (
+                "observer.p3_initial",
+                o.p3_initial,
+                "P₃ enters (34) twice, in P₃CᵀR₃⁻¹CP₃",
+            ),
+            (
+                "observer.q",
+                o.q,
+                "Q₃ = qI is added to P₃ at every step of (34)",
+            ),
+            (
+                "observer.r",
+                o.r,
+                "R₃ = rI is added to CP₃Cᵀ in the measurement update",
+            ),
+            (
+                "observer.gamma",
+                o.gamma,
+                "γ multiplies (CΨ)ᵀ(CΨ) in the update (24) of θ̂",
+            ),
+        ] {
+            magnitude_at_most(key, v, MAX_MAGNITUDE, why)?;
+        }
+        if o.r < MIN_R {
+            return Err(FieldError::new(
+                "observer.r",
+                format!(
+                    "{} is below {MIN_R:e}: R₃⁻¹ = I/r multiplies P₃ twice in (34)",
+                    num(o.r)
+                ),
+            ));
+        }
+        self.check_p3_conditioning()?;
+        let t_end = self.process.t_end;
+        if o.dt > t_end {
+            return Err(FieldError::new(
+                "observer.dt",
+                format!(
+                    "{} s is longer than the run (process.t_end = {t_end} s)",
+                    num(o.dt)
+                ),
+            ));
+        }
+        if t_end / o.dt > MAX_STEPS {
+            return Err(FieldError::new(
+                "observer.dt",
+                format!(
+                    "{} s gives {:.3e} observer steps to t_end = {t_end} s, more than \
+                     {MAX_STEPS:e} (a run that cannot finish)",
+                    o.dt,
+                    t_end / o.dt
+                ),
+            ));
+        }
+        let n = self.sources.len();
+        if !o.theta_initial.is_empty() && o.theta_initial.len() != n {
+            return Err(FieldError::new(
+                "observer.theta_initial",
+                format!(
+                    "has {} values for {n} sources: give one per source, or none (all 0)",
+                    o.theta_initial.len()
+                ),
+            ));
+        }
+        for (i, &v) in o.theta_initial.iter().enumerate() {
+            magnitude_at_most(
+                &format!("observer.theta_initial[{i}]"),
+                v,
+                MAX_LEAK_RATE,
+                "an estimated leak rate, bounded as sources[].leak_rate is",
+            )?;
+        }
+        Ok(())
+    }
+
+    /// `P₃` stays within [`MAX_P3_TAU_OVER_R`] of `R₃/τ`: with `P₃(0) = p3_initial·I`
+    /// growing by at most `Q₃ = q·I` per second where it is not measured, `(p3_initial
+    /// + q·t_end)·(dt/2)/r ≤ 10¹²`. The error names the factor furthest from its Table III
+    /// value (`P₃(0) = 100 I`, `Q₃ = R₃ = I`, `dt = 0.1 s`) in the direction that hurts.
+    fn check_p3_conditioning(&self) -> Checked {
+        let o = &self.observer;
+        let t_end = self.process.t_end;
+        let ratio = (o.p3_initial + o.q * t_end) * (0.5 * o.dt) / o.r;
+        if ratio <= MAX_P3_TAU_OVER_R {
+            return Ok(());
+        }
+        let blame = [
+            ("observer.p3_initial", (o.p3_initial / 100.0).log10()),
+            ("observer.q", (o.q * t_end / 100.0).log10()),
+            ("observer.r", -o.r.log10()),
+            ("observer.dt", (o.dt / 0.1).log10()),
+        ]
+        .into_iter()
+        .fold(("observer.p3_initial", f64::NEG_INFINITY), |a, b| {
+            if b.1 > a.1 {
+                b
+            } else {
+                a
+            }
+        })
+        .0;
+        Err(FieldError::new(
+            blame,
+            format!(
+                "P₃ would not stay representable: (p3_initial + q·t_end)·(dt/2)/r = \
+                 ({} + {}·{t_end})·{}/{} = {ratio:.3e} is above \
+                 {MAX_P3_TAU_OVER_R:e} (the measurement update cancels P₃ down to about \
+                 r/τ and would lose more than 12 of the 16 digits of f64)",
+                num(o.p3_initial),
+                num(o.q),
+                num(0.5 * o.dt),
+                num(o.r)
+            ),
+        ))
+    }
+}
