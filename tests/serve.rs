@@ -17,6 +17,12 @@ use spillsense::serve::{spawn, ServeSettings};
 
 const T_END: f64 = 10.0;
 
+/// How long a test waits for something the server does on its own (an event, a
+/// reload, a shutdown) before it fails. A wait ends as soon as the condition holds, so
+/// this is generous on purpose: a loaded machine (a build beside the tests) must not
+/// fail a test that would pass given time.
+const PATIENCE: Duration = Duration::from_secs(60);
+
 fn scenario() -> Scenario {
     let mut s = Scenario::paper();
     s.process.t_end = T_END;
@@ -67,18 +73,25 @@ fn get(url: &str) -> (u16, Value) {
     (status, v)
 }
 
+/// Send `request` in one write and return every byte the server answers until it
+/// closes the connection. The server may answer a bad request before it has read all
+/// of it and then close, so a `Broken pipe` or `Connection reset` on the write or the
+/// read is part of the exchange, not a failure: the caller asserts on the bytes
+/// received (bytes that arrived before a reset are still read).
+fn exchange(s: &mut TcpStream, request: &str) -> Vec<u8> {
+    let _ = s.write_all(request.as_bytes());
+    let mut out = Vec::new();
+    // `read_to_end` keeps what it read before an error (a reset, or the read timeout).
+    let _ = s.read_to_end(&mut out);
+    out
+}
+
 /// The raw response to a hand-written request (clients normalise paths; this does not).
 fn raw(addr: SocketAddr, request_line: &str) -> String {
     let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    write!(
-        s,
-        "{request_line}\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
-    let mut out = Vec::new();
-    let _ = s.read_to_end(&mut out);
-    String::from_utf8_lossy(&out).into_owned()
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let request = format!("{request_line}\r\nHost: {addr}\r\nConnection: close\r\n\r\n");
+    String::from_utf8_lossy(&exchange(&mut s, &request)).into_owned()
 }
 
 fn status_of(response: &str) -> u16 {
@@ -370,9 +383,11 @@ fn a_writer_in_the_run_directory_drives_server_sent_events_and_drop_stops() {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_millis(200)))
         .unwrap();
-    write!(s, "GET /api/events HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
+    // One write: the request is whole in the server's buffer before it answers.
+    s.write_all(format!("GET /api/events HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes())
+        .unwrap();
     let mut buf = String::new();
-    read_until(&mut s, &mut buf, "event: hello", Duration::from_secs(10));
+    read_until(&mut s, &mut buf, "event: hello", PATIENCE);
     assert!(buf.contains("text/event-stream"), "{buf}");
 
     // Another strategy appears, written atomically (a folder renamed into place).
@@ -382,8 +397,8 @@ fn a_writer_in_the_run_directory_drives_server_sent_events_and_drop_stops() {
         std::fs::copy(run_dir().join("adaptive").join(f), staging.join(f)).unwrap();
     }
     std::fs::rename(&staging, run.join("adaptive")).unwrap();
-    // Polled every 250 ms: 10 s is ample on a loaded machine.
-    read_until(&mut s, &mut buf, "event: update", Duration::from_secs(10));
+    // The server polls every 250 ms; the wait ends as soon as the event is there.
+    read_until(&mut s, &mut buf, "event: update", PATIENCE);
     let (_, meta) = get(&format!("{}api/meta", h.url()));
     assert_eq!(meta["strategies"].as_array().unwrap().len(), 2, "{meta}");
     assert_eq!(meta["version"], 1);
@@ -398,18 +413,46 @@ fn a_writer_in_the_run_directory_drives_server_sent_events_and_drop_stops() {
             assert_eq!(meta["strategies"].as_array().unwrap().len(), 2);
             break;
         }
-        assert!(
-            t0.elapsed() < Duration::from_secs(10),
-            "no reload error: {meta}"
-        );
+        assert!(t0.elapsed() < PATIENCE, "no reload error: {meta}");
         std::thread::sleep(Duration::from_millis(100));
     }
 
-    // Dropping the handle stops the server, even with the event stream open.
+    // Dropping the handle stops the server, even with the event stream open: the drop
+    // returns (it joins the server's thread, so its listener is gone), and the server
+    // ends the open stream. (Connecting to the old port again would prove nothing: by
+    // then another test may have been given that port.)
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        drop(h);
+        let _ = done_tx.send(());
+    });
+    assert!(
+        done_rx.recv_timeout(PATIENCE).is_ok(),
+        "dropping the handle did not stop the server within {PATIENCE:?} (its grace is 2 s)"
+    );
+    assert!(
+        stream_ends(&mut s, PATIENCE),
+        "the event stream stayed open"
+    );
+}
+
+/// Whether the server closes `s` (end of stream or a reset) within `timeout`; bytes
+/// still in flight are read and dropped.
+fn stream_ends(s: &mut TcpStream, timeout: Duration) -> bool {
     let t0 = Instant::now();
-    drop(h);
-    assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
-    assert!(TcpStream::connect_timeout(&addr, Duration::from_secs(1)).is_err());
+    let mut chunk = [0u8; 4096];
+    while t0.elapsed() < timeout {
+        match s.read(&mut chunk) {
+            Ok(0) => return true,
+            Ok(_) => {}
+            Err(e)
+                if e.kind() == std::io::ErrorKind::WouldBlock
+                    || e.kind() == std::io::ErrorKind::TimedOut
+                    || e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return true,
+        }
+    }
+    false
 }
 
 #[test]
