@@ -138,7 +138,7 @@ pub fn simulate(s: &Scenario, out: &Path, show_progress: bool) -> Result<Simulat
                 grid,
                 values: field,
                 range: Some((lo, if hi > lo { hi } else { lo + 1.0 })),
-                unit: "c".into(),
+                unit: format!("concentration c ({})", concentration_unit(s)),
                 overlays,
             },
             &path,
@@ -151,6 +151,15 @@ pub fn simulate(s: &Scenario, out: &Path, show_progress: bool) -> Result<Simulat
         files,
         final_total: c.iter().sum(),
     })
+}
+
+/// The unit of `c` as a figure writes it: `g` (literal source weights) or `g/m²`
+/// (weights per cell area).
+pub fn concentration_unit(s: &Scenario) -> &'static str {
+    match s.process.source_scaling {
+        crate::process::SourceScaling::Literal => "g",
+        crate::process::SourceScaling::PerArea => "g/m²",
+    }
 }
 
 /// `100`, `-30`, `12.5`: a time for a file name.

@@ -1,11 +1,19 @@
 //! Line charts of time series (Figs 2 and 3), PNG or SVG by extension, with one or
 //! more panels stacked vertically.
+//!
+//! Layout, top to bottom: the title, one legend for all panels (outside every
+//! plotting area, so it never hides a curve), the panels, each with its y ticks and
+//! y title on the left and its x ticks below, and the common x title at the bottom.
+//! Ticks follow [`super::ticks`]; the right margin grows until the last x label fits.
 use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::atomic::render_atomic;
+use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP, TICK_SIZE, TITLE_SIZE};
+use super::figure::{self, Figure};
+use super::layout::{self, legend_rows, line_height, Align, Label, Layout, Legend, Rect, Role};
+use super::ticks;
 
 pub struct Series<'a> {
     pub label: String,
@@ -35,108 +43,271 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
+const WIDTH: u32 = 900;
+const PAD: i32 = 10;
+const TITLE_PX: f64 = 20.0;
+const LEGEND_PX: f64 = 14.0;
+
+/// Write the chart to `path` (`.png` or `.svg`), atomically.
 pub fn render(chart: &LineChart<'_>, path: &Path) -> Result<(), String> {
-    let svg = path.extension().and_then(|e| e.to_str()) == Some("svg");
-    let h = 60 + 320 * chart.panels.len() as u32;
-    render_atomic(path, |tmp| -> Result<(), String> {
-        if svg {
-            let root = SVGBackend::new(tmp, (900, h)).into_drawing_area();
-            draw(chart, &root).map_err(|e| e.to_string())?;
-            root.present().map_err(|e| e.to_string())
-        } else {
-            let root = BitMapBackend::new(tmp, (900, h)).into_drawing_area();
-            draw(chart, &root).map_err(|e| e.to_string())?;
-            root.present().map_err(|e| e.to_string())
-        }
-    })
+    figure::render(chart, path)
 }
 
-fn draw<DB: DrawingBackend>(
-    c: &LineChart<'_>,
-    root: &DrawingArea<DB, Shift>,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    root.fill(&WHITE)?;
-    let root = root.titled(&c.title, ("sans-serif", 22))?;
-    let areas = root.split_evenly((c.panels.len().max(1), 1));
-    for (panel, area) in c.panels.iter().zip(areas) {
-        let pts = panel.series.iter().flat_map(|s| s.points.iter());
-        let (mut x0, mut x1, mut y0, mut y1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for &(x, y) in pts {
-            if !x.is_finite() || !y.is_finite() || (panel.log_y && y <= 0.0) {
-                continue;
-            }
+/// Where one panel's data go.
+struct PanelGeom {
+    plot: Rect,
+    x: Axis,
+    y: Axis,
+}
+
+/// The layout and what drawing needs beyond it.
+struct Geometry {
+    layout: Layout,
+    panels: Vec<PanelGeom>,
+    legend: Legend,
+}
+
+/// `(x0, x1, y0, y1)` of a panel's drawable points, widened to a drawable range: a
+/// linear y range gets 5 % padding, a log one whole decades.
+fn ranges(panel: &Panel<'_>) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in panel.series.iter().flat_map(|s| s.points.iter()) {
+        if drawable(panel.log_y, x, y) {
             x0 = x0.min(x);
             x1 = x1.max(x);
             y0 = y0.min(y);
             y1 = y1.max(y);
         }
-        if !x0.is_finite() {
-            (x0, x1, y0, y1) = (0.0, 1.0, if panel.log_y { 1e-6 } else { 0.0 }, 1.0);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, if panel.log_y { 0.1 } else { 0.0 }, 1.0);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    if panel.log_y {
+        let (a, b) = ticks::decade_range(y0, y1);
+        return (x0, x1, a, b);
+    }
+    if y1 <= y0 {
+        let d = if y0 == 0.0 { 1.0 } else { 0.5 * y0.abs() };
+        (y0, y1) = (y0 - d, y1 + d);
+    }
+    let pad = 0.05 * (y1 - y0);
+    (x0, x1, y0 - pad, y1 + pad)
+}
+
+fn drawable(log_y: bool, x: f64, y: f64) -> bool {
+    x.is_finite() && y.is_finite() && (!log_y || y > 0.0)
+}
+
+impl LineChart<'_> {
+    fn height(&self) -> u32 {
+        60 + 320 * self.panels.len().max(1) as u32
+    }
+
+    /// Legend entries: each distinct series label once, in first-seen order.
+    fn entries(&self) -> Vec<(String, RGBColor)> {
+        let mut out: Vec<(String, RGBColor)> = Vec::new();
+        for s in self.panels.iter().flat_map(|p| p.series.iter()) {
+            if !s.label.is_empty() && !out.iter().any(|(l, _)| *l == s.label) {
+                out.push((s.label.clone(), s.color));
+            }
         }
-        if x1 <= x0 {
-            x1 = x0 + 1.0;
+        out
+    }
+
+    fn geometry(&self) -> Geometry {
+        let (w, h) = (WIDTH as i32, self.height() as i32);
+        let mut labels = Vec::new();
+        let mut top = PAD;
+        if !self.title.is_empty() {
+            let t = layout::title(&self.title, TITLE_PX, w / 2, w - 2 * PAD, top);
+            top = t.bbox.y1 + 6;
+            labels.push(t);
         }
-        if y1 <= y0 {
-            y1 = y0
-                + if panel.log_y {
-                    y0.abs().max(1e-12)
-                } else {
-                    1.0
+        let legend = legend_rows(&self.entries(), None, LEGEND_PX, w / 2, w - 2 * PAD, top);
+        if !legend.labels.is_empty() {
+            top = legend.bbox.y1 + 8;
+            labels.extend(legend.labels.iter().cloned());
+        }
+        let x_title_top = h - PAD - line_height(TITLE_SIZE);
+        let n = self.panels.len().max(1) as i32;
+        let band = (x_title_top - 4 - top) / n;
+        let tick_h = line_height(TICK_SIZE);
+        // Vertical extent of each plot, then its y ticks (they set the left margin).
+        let bands: Vec<(i32, i32)> = (0..n)
+            .map(|i| {
+                let b0 = top + i * band;
+                (
+                    b0 + tick_h / 2 + 2,
+                    b0 + band - (TICK + TICK_GAP + tick_h + 6),
+                )
+            })
+            .collect();
+        let data: Vec<_> = self.panels.iter().map(ranges).collect();
+        let y_ticks: Vec<ticks::Ticks> = self
+            .panels
+            .iter()
+            .zip(&data)
+            .zip(&bands)
+            .map(|((p, r), (y0, y1))| axis::fit_ticks(r.2, r.3, p.log_y, y1 - y0, Side::Left, 40))
+            .collect();
+        let widest = y_ticks.iter().map(axis::widest).max().unwrap_or(0);
+        let left = PAD + line_height(TITLE_SIZE) + 8 + widest + TICK + TICK_GAP;
+        let mut right = w - PAD - 4;
+        let mut panels = Vec::new();
+        // The right margin grows until the last x label of every panel fits.
+        for _ in 0..4 {
+            panels.clear();
+            let mut overflow = 0;
+            for (i, ((p, r), (y0, y1))) in self.panels.iter().zip(&data).zip(&bands).enumerate() {
+                let plot = Rect::new(left, *y0, right, *y1);
+                let xt = axis::fit_ticks(r.0, r.1, false, plot.width(), Side::Bottom, 90);
+                let x = Axis {
+                    scale: Scale::x(r.0, r.1, false, plot),
+                    ticks: xt,
+                    side: Side::Bottom,
                 };
+                let y = Axis {
+                    scale: Scale::y(r.2, r.3, p.log_y, plot),
+                    ticks: y_ticks[i].clone(),
+                    side: Side::Left,
+                };
+                for l in axis::tick_labels(&x.ticks, &x.scale, Side::Bottom, plot.y1, 0) {
+                    overflow = overflow.max(l.bbox.x1 - (w - PAD));
+                }
+                panels.push(PanelGeom { plot, x, y });
+            }
+            if overflow <= 0 {
+                break;
+            }
+            right -= overflow;
         }
-        let mut b = ChartBuilder::on(&area);
-        b.margin(12).x_label_area_size(40).y_label_area_size(80);
-        if panel.log_y {
-            let mut ch = b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
-            ch.configure_mesh()
-                .x_desc(&c.x_label)
-                .y_desc(&panel.y_label)
-                .y_label_formatter(&|v| super::heatmap::short_number(*v))
-                .draw()?;
-            for s in &panel.series {
-                let color = s.color;
-                ch.draw_series(LineSeries::new(
-                    s.points.iter().copied().filter(|p| p.1 > 0.0),
-                    color.stroke_width(2),
-                ))?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            }
-            ch.configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
-        } else {
-            let pad = 0.05 * (y1 - y0);
-            let mut ch = b.build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
-            ch.configure_mesh()
-                .x_desc(&c.x_label)
-                .y_desc(&panel.y_label)
-                .y_label_formatter(&|v| super::heatmap::short_number(*v))
-                .draw()?;
-            for s in &panel.series {
-                let color = s.color;
-                ch.draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color.stroke_width(2),
-                ))?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            }
-            ch.configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
+        for (i, (g, p)) in panels.iter().zip(&self.panels).enumerate() {
+            labels.extend(axis::tick_labels(
+                &g.y.ticks,
+                &g.y.scale,
+                Side::Left,
+                g.plot.x0,
+                2 * i,
+            ));
+            labels.extend(axis::tick_labels(
+                &g.x.ticks,
+                &g.x.scale,
+                Side::Bottom,
+                g.plot.y1,
+                2 * i + 1,
+            ));
+            labels.push(upward_title(&g.y.ticks.title(&p.y_label), PAD, g.plot));
+        }
+        if let Some(last) = panels.last() {
+            let x_title = panels[0].x.ticks.title(&self.x_label);
+            let centre = (last.plot.x0 + last.plot.x1) / 2;
+            labels.push(Label::place(
+                &x_title,
+                TITLE_SIZE,
+                Role::AxisTitle,
+                false,
+                Align::Centre,
+                centre,
+                Align::Start,
+                x_title_top,
+            ));
+        }
+        let layout = Layout {
+            width: WIDTH,
+            height: self.height(),
+            labels,
+            plots: panels.iter().map(|p| p.plot).collect(),
+            bars: Vec::new(),
+            legends: if legend.labels.is_empty() {
+                Vec::new()
+            } else {
+                vec![legend.bbox]
+            },
+        };
+        Geometry {
+            layout,
+            panels,
+            legend,
         }
     }
-    Ok(())
+}
+
+/// A y-axis title reading upwards, its left at `x0`, centred on `plot`, shrunk until
+/// it is no longer than the plot is high.
+pub fn upward_title(text: &str, x0: i32, plot: Rect) -> Label {
+    let mut s = TITLE_SIZE;
+    while s > 9.0 && layout::text_width(text, s) > plot.height() {
+        s -= 1.0;
+    }
+    Label::place(
+        text,
+        s,
+        Role::AxisTitle,
+        true,
+        Align::Start,
+        x0,
+        Align::Centre,
+        (plot.y0 + plot.y1) / 2,
+    )
+}
+
+impl Figure for LineChart<'_> {
+    fn size(&self) -> (u32, u32) {
+        (WIDTH, self.height())
+    }
+
+    fn layout(&self) -> Layout {
+        self.geometry().layout
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        layout: &Layout,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let g = self.geometry();
+        for (pg, panel) in g.panels.iter().zip(&self.panels) {
+            axis::draw_grid(root, pg.plot, &[&pg.x, &pg.y])?;
+            for s in &panel.series {
+                for run in runs(s.points, panel.log_y) {
+                    let pts: Vec<(i32, i32)> = run
+                        .iter()
+                        .map(|&(x, y)| (pg.x.scale.px(x), pg.y.scale.px(y)))
+                        .collect();
+                    root.draw(&PathElement::new(pts, s.color.stroke_width(2)))?;
+                }
+            }
+            axis::draw_frame(root, pg.plot, &[&pg.x, &pg.y])?;
+        }
+        g.legend.draw(root)?;
+        for l in layout.labels.iter().filter(|l| l.role != Role::Legend) {
+            l.draw(root)?;
+        }
+        Ok(())
+    }
+}
+
+/// The stretches of drawable points (a non-finite or, on a log axis, non-positive
+/// value breaks the line).
+fn runs(points: &[(f64, f64)], log_y: bool) -> Vec<Vec<(f64, f64)>> {
+    let mut out = vec![Vec::new()];
+    for &(x, y) in points {
+        if drawable(log_y, x, y) {
+            if let Some(run) = out.last_mut() {
+                run.push((x, y));
+            }
+        } else if out.last().is_some_and(|r| !r.is_empty()) {
+            out.push(Vec::new());
+        }
+    }
+    out.retain(|r| !r.is_empty());
+    out
 }

@@ -1,0 +1,107 @@
+//! A figure: something with a size that lays itself out and draws on any plotters
+//! backend. [`render`] writes it as PNG or SVG by the file's extension, atomically.
+//!
+//! [`keep_copies`] lets a test see every figure the commands write: from then on each
+//! render also keeps the figure's [`Layout`] and its drawing as SVG text (the same
+//! drawing calls as the PNG's, so the test can measure every text with the font).
+//! It is off unless a test turns it on, at the cost of one atomic load per figure.
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::atomic::render_atomic;
+use super::layout::Layout;
+
+/// A figure of this crate.
+pub trait Figure {
+    /// Canvas size, px.
+    fn size(&self) -> (u32, u32);
+
+    /// Where everything goes (no drawing).
+    fn layout(&self) -> Layout;
+
+    /// Draw on `root` (the whole canvas, already white) what [`Figure::layout`] says.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        layout: &Layout,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+}
+
+/// A figure's copy kept by [`keep_copies`].
+#[derive(Clone, Debug)]
+pub struct KeptFigure {
+    pub path: PathBuf,
+    pub layout: Layout,
+    pub svg: String,
+}
+
+static KEEP: AtomicBool = AtomicBool::new(false);
+static KEPT: Mutex<Vec<KeptFigure>> = Mutex::new(Vec::new());
+
+/// From now on keep a [`KeptFigure`] of every figure rendered (for tests).
+pub fn keep_copies() {
+    KEEP.store(true, Ordering::SeqCst);
+}
+
+/// Take the copies kept so far of the figures written under `dir`.
+pub fn take_copies(dir: &Path) -> Vec<KeptFigure> {
+    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    let (mine, rest): (Vec<KeptFigure>, Vec<KeptFigure>) =
+        kept.drain(..).partition(|c| c.path.starts_with(dir));
+    *kept = rest;
+    mine
+}
+
+fn paint<DB: DrawingBackend>(
+    fig: &impl Figure,
+    layout: &Layout,
+    root: DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    fig.draw(&root, layout).map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The figure drawn as SVG text.
+pub fn to_svg(fig: &impl Figure) -> Result<String, String> {
+    super::register_fonts();
+    let layout = fig.layout();
+    let mut text = String::new();
+    paint(
+        fig,
+        &layout,
+        SVGBackend::with_string(&mut text, fig.size()).into_drawing_area(),
+    )?;
+    Ok(text)
+}
+
+/// Write `fig` to `path` (`.svg`: SVG, else PNG), atomically.
+pub fn render(fig: &impl Figure, path: &Path) -> Result<(), String> {
+    let svg = path.extension().and_then(|e| e.to_str()) == Some("svg");
+    let size = fig.size();
+    render_atomic(path, |tmp| -> Result<(), String> {
+        let layout = fig.layout();
+        if svg {
+            paint(fig, &layout, SVGBackend::new(tmp, size).into_drawing_area())
+        } else {
+            paint(
+                fig,
+                &layout,
+                BitMapBackend::new(tmp, size).into_drawing_area(),
+            )
+        }
+    })?;
+    if KEEP.load(Ordering::Relaxed) {
+        let copy = KeptFigure {
+            path: path.to_path_buf(),
+            layout: fig.layout(),
+            svg: to_svg(fig)?,
+        };
+        KEPT.lock().unwrap_or_else(|e| e.into_inner()).push(copy);
+    }
+    Ok(())
+}
