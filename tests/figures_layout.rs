@@ -261,11 +261,15 @@ fn kept_of(fig: &impl Figure, name: &str) -> KeptFigure {
 #[test]
 fn figures_at_the_papers_ranges_and_at_extreme_ones_read_well() {
     let mut kept = Vec::new();
-    // Fig. 2 at the paper's ranges, and at magnitudes from 1e-9 to 1e9.
-    for scale in [1.0, 1e-9, 1e-4, 0.01, 1e3, 1e9] {
-        let data: Vec<Vec<(f64, f64)>> = (0..5)
+    // Fig. 2 at the paper's ranges, and at magnitudes from 1e-9 to 1e300.
+    // Non-finite values break a line (a diverging estimate must not break the figure).
+    for scale in [1.0, 1e-9, 1e-4, 0.01, 1e3, 1e9, 1e300] {
+        let mut data: Vec<Vec<(f64, f64)>> = (0..5)
             .map(|j| series(0.05 * scale * (1.0 - 0.3 * j as f64), 0.01 * (j + 1) as f64))
             .collect();
+        data[0][100].1 = f64::NAN;
+        data[0][200].1 = f64::INFINITY;
+        data[1][300].0 = f64::NEG_INFINITY;
         let panels = (0..2)
             .map(|i| Panel {
                 y_label: format!("θ{} − estimate (g/s)", i + 1),

@@ -95,7 +95,8 @@ pub enum Side {
 /// it, must keep [`LABEL_GAP`] apart: the most ticks (up to one per `spacing` px) that
 /// fit. `log`: decades (the range is expected to be decade-aligned).
 pub fn fit_ticks(lo: f64, hi: f64, log: bool, length: i32, side: Side, spacing: i32) -> Ticks {
-    let most = ((length / spacing.max(1)) as usize).max(2);
+    // A non-positive length (a figure squeezed by a huge legend) still gets 2 ticks.
+    let most = ((length.max(0) / spacing.max(1)) as usize).max(2);
     let mut target = most;
     loop {
         let t = if log {

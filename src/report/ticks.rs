@@ -84,8 +84,27 @@ pub fn linear(lo: f64, hi: f64, target: usize) -> Ticks {
     }
 }
 
+/// Most ticks [`with_step`] makes; a step finer than that (or a range too wide for
+/// `f64`, such as `[−1e308, 1e308]`) gets its two ends only.
+pub const MAX_TICKS: f64 = 1000.0;
+
 /// Ticks at the multiples of `step` inside `[lo, hi]`, formatted by [`format`].
 pub fn with_step(lo: f64, hi: f64, step: f64) -> Ticks {
+    let count = hi / step - lo / step;
+    if !(step > 0.0 && count.is_finite() && count <= MAX_TICKS) {
+        let values = vec![lo, hi];
+        let spread = if (hi - lo).is_finite() {
+            hi - lo
+        } else {
+            hi.abs().max(lo.abs())
+        };
+        let (labels, exponent) = format(&values, spread);
+        return Ticks {
+            values,
+            labels,
+            exponent,
+        };
+    }
     // Slack of 1e-6 steps, so that range ends which are multiples up to round-off
     // (0.30000000000000004) still get their tick.
     let k0 = (lo / step - 1e-6).ceil() as i64;

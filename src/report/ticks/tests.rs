@@ -228,6 +228,16 @@ fn degenerate_ranges_still_give_two_ticks() {
         let f = format_of(&t.labels[0]);
         assert!(t.labels.iter().all(|l| format_of(l) == f), "{:?}", t.labels);
     }
+    // Ranges at the ends of f64 and steps far below the span: two ticks, no hang.
+    for (lo, hi) in [(-1e308, 1e308), (-f64::MAX, f64::MAX), (0.0, 1e300)] {
+        let t = linear(lo, hi, 5);
+        assert!(
+            (2..=6).contains(&t.values.len()),
+            "[{lo:e}, {hi:e}]: {:?}",
+            t.labels
+        );
+    }
+    assert_eq!(with_step(0.0, 1.0, 1e-9).values, [0.0, 1.0]);
     // Steps outside 1-2-5 still print exactly.
     let (labels, e) = format(&[0.0, 0.25, 0.5, 0.75], 0.25);
     assert_eq!(
