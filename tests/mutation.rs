@@ -201,6 +201,23 @@ fn cases() -> Vec<Case> {
     numeric_paths(&base, "", &mut paths);
     paths.retain(|p| SECTIONS.iter().any(|s| segments(p)[0] == *s));
     let mut out = Vec::new();
+    // The paper's current has no numbers; a uniform one has two.
+    for (key, other) in [("u", "v"), ("v", "u")] {
+        for x in VALUES {
+            let mut current = toml::Table::new();
+            current.insert("kind".into(), Value::String("uniform".into()));
+            current.insert(key.into(), Value::Float(x));
+            current.insert(other.into(), Value::Float(0.05));
+            let mut doc = base.clone();
+            set(&mut doc, "process.current", Value::Table(current));
+            out.push(Case {
+                label: format!("process.current = uniform, {key} = {}", show(x)),
+                key: format!("process.current.{key}"),
+                doc,
+                must_run: false,
+            });
+        }
+    }
     let mut add = |label: String, key: &str, value: Value, must_run: bool| {
         let mut doc = base.clone();
         set(&mut doc, key, value);

@@ -121,7 +121,10 @@ impl CostMapSettings {
 
     /// `Err((key, reason))` for the first bad field.
     pub fn validate(&self, grid: &Grid) -> Result<(), (String, String)> {
-        if self.gamma_xy == 0 || grid.nx % self.gamma_xy != 0 || grid.ny % self.gamma_xy != 0 {
+        if self.gamma_xy == 0
+            || !grid.nx.is_multiple_of(self.gamma_xy)
+            || !grid.ny.is_multiple_of(self.gamma_xy)
+        {
             return Err((
                 "gamma_xy".into(),
                 format!(

@@ -98,7 +98,7 @@ fn magnitude_at_most(key: &str, v: f64, max: f64, why: &str) -> Checked {
     } else {
         Err(FieldError::new(
             key,
-            format!("|{}| is above {max:e}: {why}", num(v)),
+            format!("|{}| is above {}: {why}", num(v), num(max)),
         ))
     }
 }

@@ -95,15 +95,15 @@ impl Scenario {
         non_negative("strategies.lawnmower.margin", l.margin)?;
         let grid = self.grid();
         let [lx, ly] = grid.extent();
-        // Every lane runs at least one grid spacing east–west inside the margins, and
-        // every UAV's band is at least one grid spacing high.
-        let n = self.uavs.len().max(1) as f64;
-        if lx - 2.0 * l.margin < grid.h || (ly - 2.0 * l.margin) / n < grid.h {
+        // Every lane runs at least one grid spacing east–west inside the margins (a
+        // lane of no length would never advance the sweep's clock), and the bands of
+        // the UAVs lie inside them.
+        if lx - 2.0 * l.margin < grid.h || ly - 2.0 * l.margin <= 0.0 {
             return Err(FieldError::new(
                 "strategies.lawnmower.margin",
                 format!(
                     "{} m on each side leaves less than one grid spacing ({} m) of the \
-                     [0, {lx}] × [0, {ly}] m domain to sweep for {n} UAV(s)",
+                     [0, {lx}] × [0, {ly}] m domain to sweep",
                     num(l.margin),
                     grid.h
                 ),
