@@ -29,6 +29,57 @@ fn free_port() -> u16 {
         .expect("a free UDP port on 127.0.0.1")
 }
 
+/// Whether a UDP socket is bound to `127.0.0.1:port` (or `0.0.0.0:port`), read from
+/// `/proc/net/udp` without touching the port; `None` where that file does not exist.
+fn udp_port_bound(port: u16) -> Option<bool> {
+    let table = std::fs::read_to_string("/proc/net/udp").ok()?;
+    let ours = [
+        format!("0100007F:{port:04X}"),
+        format!("00000000:{port:04X}"),
+    ];
+    Some(
+        table
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split_whitespace().nth(1))
+            .any(|local| ours.iter().any(|o| o == local)),
+    )
+}
+
+/// Wait until `live` has bound the UDP ports its vehicles listen on (sends to an
+/// unbound port are lost), or until it has `ended` (its error is then the caller's to
+/// report). Where the socket table cannot be read, a pause instead.
+fn wait_until_live_listens(s: &Scenario, ended: impl Fn() -> bool) {
+    let ports: Vec<u16> = s
+        .live
+        .as_ref()
+        .map(|l| {
+            l.vehicles
+                .iter()
+                .filter_map(|v| v.connection.strip_prefix("udpin:"))
+                .filter_map(|a| a.rsplit(':').next()?.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    let t0 = std::time::Instant::now();
+    loop {
+        match ports
+            .iter()
+            .map(|&p| udp_port_bound(p))
+            .collect::<Option<Vec<_>>>()
+        {
+            None => return std::thread::sleep(std::time::Duration::from_millis(300)),
+            Some(b) if b.iter().all(|&x| x) || ended() => return,
+            Some(_) => {}
+        }
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(60),
+            "live did not bind {ports:?} within 60 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
 /// The shipped live scenario on fresh ports (tests run in parallel).
 fn scenario(extra: &str) -> Scenario {
     let text = std::fs::read_to_string("scenarios/live/paper.toml").expect("scenario");
@@ -58,8 +109,7 @@ fn fly_in_turn(s: &Scenario, opts: FlySimOptions, out: &Path) -> (Session, FlySi
     let stop = AtomicBool::new(false);
     std::thread::scope(|sc| {
         let live = sc.spawn(|| run_live(s, out, &LiveOptions::default(), &AtomicBool::new(false)));
-        // Let live bind its sockets first (sends to an unbound port are lost).
-        std::thread::sleep(std::time::Duration::from_millis(300));
+        wait_until_live_listens(s, || live.is_finished());
         let sim = sc.spawn(|| fly_sim(s, &opts, &stop));
         let session = live.join().expect("live thread").expect("live run");
         stop.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -463,7 +513,7 @@ fn signing_refuses_unsigned_and_wrongly_signed_packets() {
     let stop = AtomicBool::new(false);
     let session = std::thread::scope(|sc| {
         let h = sc.spawn(|| run_live(&s, &out, &LiveOptions::default(), &stop));
-        std::thread::sleep(std::time::Duration::from_millis(300));
+        wait_until_live_listens(&s, || h.is_finished());
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
         let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA::default());
         let good = Signing::new(key, 3);
