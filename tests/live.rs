@@ -1,121 +1,38 @@
-//! `live` against `fly-sim` on 127.0.0.1, both in this process (threads), at 10× real
-//! time (the accuracy test at 3×): the paper scenario with the point sensor, two UAVs,
-//! 300 s of vehicle time.
+//! `live` against the simulated fleet. Most tests fly in lockstep (`live::sim::lockstep`:
+//! one thread, in-memory links, a virtual wall clock at 10× vehicle time, the accuracy
+//! test at 3×), so what they assert does not depend on how loaded the machine is. One
+//! test flies the same pair over UDP on 127.0.0.1 on the wall clock, and asserts only
+//! what holds at any speed. The paper scenario with the point sensor, two UAVs, 300 s
+//! of vehicle time.
 use std::collections::BTreeMap;
-use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use spillsense::app;
-use spillsense::live::sim::{fly_sim, FlySimOptions, FlySimReport};
-use spillsense::live::{run_live, LiveOptions, Session};
+use spillsense::live::sim::{lockstep, FlySim, FlySimOptions, FlySimReport, Lockstep};
+use spillsense::live::transport::{mem_pair, Transport, UdpTransport};
+use spillsense::live::{Endpoint, LiveDriver, LiveOptions, Session};
 use spillsense::scenario::{Scenario, StrategyKind};
 use spillsense::simulation::RunOptions;
 
-/// Vehicle seconds per wall second. Planning takes 0.1–0.3 s of wall time (test
-/// profile, shared 2-core machine), i.e. 1–3 s of vehicle time at this speed.
+/// Vehicle seconds per (virtual) wall second: the `[live]` timeouts (3 s of wall time
+/// before a UAV counts as lost) and the mission protocol's resend timers run on it.
 const SPEED: f64 = 10.0;
 
-/// The accuracy test's speed: slower, so that a plan reaches its UAVs within a few
-/// tenths of a second of vehicle time, as at real time (a plan that arrives seconds
-/// late is flown from the wrong place wherever the plan changed its mind, and the
-/// paths diverge from the closed loop's from there on).
+/// The accuracy test's speed, as before lockstep (where it also bounded the plans'
+/// latency); in lockstep only the timeouts feel it.
 const ACCURACY_SPEED: f64 = 3.0;
 
-fn free_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0")
-        .and_then(|s| s.local_addr())
-        .map(|a| a.port())
-        .expect("a free UDP port on 127.0.0.1")
-}
-
-/// Whether a UDP socket is bound to `127.0.0.1:port` (or `0.0.0.0:port`), read from
-/// `/proc/net/udp` without touching the port; `None` where that file does not exist.
-fn udp_port_bound(port: u16) -> Option<bool> {
-    let table = std::fs::read_to_string("/proc/net/udp").ok()?;
-    let ours = [
-        format!("0100007F:{port:04X}"),
-        format!("00000000:{port:04X}"),
-    ];
-    Some(
-        table
-            .lines()
-            .skip(1)
-            .filter_map(|l| l.split_whitespace().nth(1))
-            .any(|local| ours.iter().any(|o| o == local)),
-    )
-}
-
-/// Wait until `live` has bound the UDP ports its vehicles listen on (sends to an
-/// unbound port are lost), or until it has `ended` (its error is then the caller's to
-/// report). Where the socket table cannot be read, a pause instead.
-fn wait_until_live_listens(s: &Scenario, ended: impl Fn() -> bool) {
-    let ports: Vec<u16> = s
-        .live
-        .as_ref()
-        .map(|l| {
-            l.vehicles
-                .iter()
-                .filter_map(|v| v.connection.strip_prefix("udpin:"))
-                .filter_map(|a| a.rsplit(':').next()?.parse().ok())
-                .collect()
-        })
-        .unwrap_or_default();
-    let t0 = std::time::Instant::now();
-    loop {
-        match ports
-            .iter()
-            .map(|&p| udp_port_bound(p))
-            .collect::<Option<Vec<_>>>()
-        {
-            None => return std::thread::sleep(std::time::Duration::from_millis(300)),
-            Some(b) if b.iter().all(|&x| x) || ended() => return,
-            Some(_) => {}
-        }
-        assert!(
-            t0.elapsed() < std::time::Duration::from_secs(60),
-            "live did not bind {ports:?} within 60 s"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
-}
-
-/// The shipped live scenario on fresh ports (tests run in parallel).
+/// The shipped live scenario with `extra` lines at the top of `[live]`.
 fn scenario(extra: &str) -> Scenario {
     let text = std::fs::read_to_string("scenarios/live/paper.toml").expect("scenario");
-    let text = text
-        .replace("127.0.0.1:14551", &format!("127.0.0.1:{}", free_port()))
-        .replace("127.0.0.1:14552", &format!("127.0.0.1:{}", free_port()));
     let text = text.replace("[live]\n", &format!("[live]\n{extra}"));
     Scenario::from_toml_str(&text, "live test scenario").expect("valid scenario")
 }
 
-/// Run live (this thread) against fly-sim (another thread). One pair at a time: both
-/// run against the wall clock at 10×, and seven pairs sharing two cores starve each
-/// other's planners (a guided target then reaches its UAV seconds late in vehicle time).
+/// Fly `s` in lockstep, the run directory in `out`.
 fn fly(s: &Scenario, opts: FlySimOptions, out: &Path) -> (Session, FlySimReport) {
-    let _turn = turn();
-    fly_in_turn(s, opts, out)
-}
-
-/// The right to fly: one live/fly-sim pair at a time (see [`fly`]).
-fn turn() -> std::sync::MutexGuard<'static, ()> {
-    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// [`fly`] for a caller that holds its [`turn`].
-fn fly_in_turn(s: &Scenario, opts: FlySimOptions, out: &Path) -> (Session, FlySimReport) {
-    let stop = AtomicBool::new(false);
-    std::thread::scope(|sc| {
-        let live = sc.spawn(|| run_live(s, out, &LiveOptions::default(), &AtomicBool::new(false)));
-        wait_until_live_listens(s, || live.is_finished());
-        let sim = sc.spawn(|| fly_sim(s, &opts, &stop));
-        let session = live.join().expect("live thread").expect("live run");
-        stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        let report = sim.join().expect("sim thread").expect("fly-sim run");
-        (session, report)
-    })
+    lockstep(s, &opts, out).expect("lockstep run")
 }
 
 fn csv(path: &Path) -> Vec<Vec<String>> {
@@ -495,7 +412,7 @@ fn bad_input_is_counted_logged_and_never_assimilated() {
 }
 
 /// With a signing key, unsigned and wrongly signed packets are refused and counted;
-/// correctly signed ones are taken.
+/// correctly signed ones are taken. Straight into the driver over an in-memory link.
 #[test]
 fn signing_refuses_unsigned_and_wrongly_signed_packets() {
     use mavlink::dialects::ardupilotmega::*;
@@ -504,43 +421,43 @@ fn signing_refuses_unsigned_and_wrongly_signed_packets() {
     let key = [0x5au8; 32];
     let key_file = dir.path().join("key.bin");
     std::fs::write(&key_file, key).unwrap();
-    let port = free_port();
     let mut s = scenario("");
-    let l = s.live.as_mut().unwrap();
-    l.vehicles[0].connection = format!("udpin:127.0.0.1:{port}");
-    l.vehicles[0].signing_key_file = Some(key_file);
+    s.live.as_mut().unwrap().vehicles[0].signing_key_file = Some(key_file);
     let out = dir.path().join("run");
-    let stop = AtomicBool::new(false);
-    let session = std::thread::scope(|sc| {
-        let h = sc.spawn(|| run_live(&s, &out, &LiveOptions::default(), &stop));
-        wait_until_live_listens(&s, || h.is_finished());
-        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA::default());
-        let good = Signing::new(key, 3);
-        let wrong = Signing::new([1u8; 32], 3);
-        let mut sent = (0, 0);
-        for i in 0..10u8 {
-            let (bytes, ok) = match i % 3 {
-                0 => (encode(1, 1, i, &hb, Some(&good)), true),
-                1 => (encode(1, 1, i, &hb, Some(&wrong)), false),
-                _ => (encode(1, 1, i, &hb, None), false),
-            };
-            sock.send_to(&bytes, ("127.0.0.1", port)).unwrap();
-            if ok {
-                sent.0 += 1
-            } else {
-                sent.1 += 1
-            }
-            std::thread::sleep(std::time::Duration::from_millis(5));
+    let (ours, mut theirs) = mem_pair();
+    let links: Vec<Box<dyn Transport>> = vec![Box::new(ours), Box::new(mem_pair().0)];
+    let mut driver = LiveDriver::new(&s, &out, &LiveOptions::default(), links, 0).unwrap();
+    let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA::default());
+    let good = Signing::new(key, 3);
+    let wrong = Signing::new([1u8; 32], 3);
+    let (mut n_good, mut n_bad) = (0, 0);
+    for i in 0..10u8 {
+        let (bytes, ok) = match i % 3 {
+            0 => (encode(1, 1, i, &hb, Some(&good)), true),
+            1 => (encode(1, 1, i, &hb, Some(&wrong)), false),
+            _ => (encode(1, 1, i, &hb, None), false),
+        };
+        assert!(theirs.send(&bytes));
+        if ok {
+            n_good += 1
+        } else {
+            n_bad += 1
         }
-        std::thread::sleep(std::time::Duration::from_millis(200));
-        stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        (h.join().unwrap().unwrap(), sent)
-    });
-    let (session, (good, bad)) = session;
+    }
+    assert!(driver.poll(5).unwrap().received);
+    // What came back is our heartbeat, signed with the same key.
+    let mut buf = [0u8; 300];
+    let n = theirs.recv(&mut buf).expect("the ground station's heartbeat");
+    let (verdict, _) = spillsense::live::check(&buf[..n], Some(&Signing::new(key, 9)));
+    assert_eq!(verdict, spillsense::live::Verdict::Ok);
+    let (sys, _, m) = spillsense::live::decode(&buf[..n]).unwrap();
+    assert_eq!(sys, s.live.as_ref().unwrap().gcs_system_id);
+    assert!(matches!(m, MavMessage::HEARTBEAT(_)));
+    assert_eq!(theirs.recv(&mut buf), None);
+    let session = driver.finish().unwrap();
     assert_eq!(
         session.counters.get("bad_signature"),
-        bad as u64,
+        n_bad as u64,
         "{:?}",
         session.counters
     );
@@ -548,7 +465,7 @@ fn signing_refuses_unsigned_and_wrongly_signed_packets() {
         session.vehicles[0].last_heard_ms.is_some(),
         "signed heartbeats were taken"
     );
-    assert_eq!(good, 4);
+    assert_eq!(n_good, 4);
     // Replay needs no key: the verdicts are in the log.
     let r = spillsense::live::replay(&out.join("log.jsonl"), &dir.path().join("replay")).unwrap();
     assert_eq!(r.session.counters, session.counters);
@@ -563,9 +480,7 @@ fn short(extra: &str, command: &str) -> Scenario {
             "snapshot_times = [0.0, 100.0, 300.0]",
             "snapshot_times = [0.0, 30.0]",
         )
-        .replace("command = \"mission\"", &format!("command = \"{command}\""))
-        .replace("127.0.0.1:14551", &format!("127.0.0.1:{}", free_port()))
-        .replace("127.0.0.1:14552", &format!("127.0.0.1:{}", free_port()));
+        .replace("command = \"mission\"", &format!("command = \"{command}\""));
     let text = text.replace("[live]\n", &format!("[live]\n{extra}"));
     Scenario::from_toml_str(&text, "short live scenario").expect("valid scenario")
 }
@@ -643,17 +558,16 @@ fn guided_targets_reach_the_vehicles() {
     }
 }
 
-/// `live --serve`: the map of the running mission. The server watches the live run
-/// directory while live flies fly-sim at 10×; a client of `/api/events` (what the
-/// page listens to) reloads `/api/state` on every `update`, as the page does.
+/// `live --serve`: the map of the running mission. The server watches the run
+/// directory while live flies the fleet in lockstep at 10×; a client of `/api/events`
+/// (what the page listens to) reloads `/api/state` on every `update`, as the page does.
+/// After each rewrite of the run directory the test waits until the client has seen
+/// it (60 s is a failure bound), so every write is shown, whatever the machine's load.
 #[cfg(feature = "serve")]
 #[test]
 fn the_running_mission_is_served_and_its_markers_move() {
     use std::io::BufRead;
-    use std::time::{Duration, Instant};
-    // Wait for the turn first: the event stream below must not idle (and time out)
-    // while another test flies.
-    let _turn = turn();
+    use std::time::Duration;
     let mut s = scenario("");
     s.process.t_end = 120.0;
     s.process.snapshot_times = vec![0.0, 120.0];
@@ -671,27 +585,52 @@ fn the_running_mission_is_served_and_its_markers_move() {
     let url = server.url();
     let agent: ureq::Agent = ureq::Agent::config_builder()
         .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(60)))
+        .timeout_global(Some(Duration::from_secs(600)))
         .build()
         .into();
-    let done = AtomicBool::new(false);
-    // (wall s since start, newest t, UAV positions) per update.
-    let seen = std::thread::scope(|sc| {
+    let last_t = |out: &Path| -> f64 {
+        let ts = csv(&out.join("live/timeseries.csv"));
+        ts.last().unwrap()[0].parse().unwrap()
+    };
+    // (newest t, UAV positions) per update the client saw; `None` for the stream's
+    // `hello`, after which no update can be missed.
+    type Seen = (f64, Vec<[f64; 2]>);
+    let (tx, rx) = std::sync::mpsc::channel::<Option<Seen>>();
+    let mut seen: Vec<Seen> = Vec::new();
+    let next = || {
+        rx.recv_timeout(Duration::from_secs(60))
+            .unwrap_or_else(|e| panic!("no event from the server within 60 s: {e}"))
+    };
+    let wait_for = |t: f64, seen: &mut Vec<Seen>| loop {
+        let Some(u) = next() else { continue };
+        let newest = u.0;
+        seen.push(u);
+        if newest >= t {
+            return;
+        }
+    };
+    std::thread::scope(|sc| {
         let client = sc.spawn(|| {
-            let t0 = Instant::now();
             let events = agent.get(format!("{url}api/events")).call().expect("SSE");
-            let mut lines = std::io::BufReader::new(events.into_body().into_reader()).lines();
-            let mut seen: Vec<(f64, f64, Vec<[f64; 2]>)> = Vec::new();
-            while !done.load(std::sync::atomic::Ordering::Relaxed) {
-                let Some(Ok(line)) = lines.next() else { break };
+            let lines = std::io::BufReader::new(events.into_body().into_reader()).lines();
+            for line in lines {
+                let Ok(line) = line else { break };
+                if line == "event: hello" {
+                    let _ = tx.send(None);
+                }
                 if line != "event: update" {
                     continue;
                 }
-                let mut r = agent.get(format!("{url}api/state")).call().expect("state");
+                // The server may be going away at the end: then so does the client.
+                let Ok(mut r) = agent.get(format!("{url}api/state")).call() else {
+                    break;
+                };
                 if r.status() != 200 {
                     continue; // the first files are still being written
                 }
-                let text = r.body_mut().read_to_string().expect("state body");
+                let Ok(text) = r.body_mut().read_to_string() else {
+                    break;
+                };
                 let v: serde_json::Value = serde_json::from_str(&text).expect("JSON state");
                 let pos = v["uavs"]
                     .as_array()
@@ -705,61 +644,112 @@ fn the_running_mission_is_served_and_its_markers_move() {
                         ]
                     })
                     .collect();
-                let t = v["t"].as_f64().expect("t");
-                seen.push((t0.elapsed().as_secs_f64(), t, pos));
+                if tx.send(Some((v["t"].as_f64().expect("t"), pos))).is_err() {
+                    break;
+                }
             }
-            seen
         });
-        let (session, _) = fly_in_turn(
-            &s,
-            FlySimOptions {
-                speed: SPEED,
-                ..Default::default()
-            },
-            &out,
-        );
+        let opts = FlySimOptions {
+            speed: SPEED,
+            ..Default::default()
+        };
+        let mut ls = Lockstep::new(&s, &opts, &LiveOptions::default(), &out).unwrap();
+        assert!(next().is_none(), "the stream opens with hello");
+        let mut writes = 0;
+        loop {
+            let r = ls.step().unwrap();
+            if r.wrote {
+                writes += 1;
+                wait_for(last_t(&out), &mut seen);
+            }
+            if r.done {
+                break;
+            }
+        }
+        let (session, _) = ls.finish().unwrap();
         assert!(session.finished);
-        // The watcher's last poll, then end the client's stream by stopping the server.
-        std::thread::sleep(Duration::from_millis(600));
-        done.store(true, std::sync::atomic::Ordering::Relaxed);
-        drop(server);
-        client.join().expect("client thread")
+        wait_for(last_t(&out), &mut seen);
+        // 120 s of vehicle time at 10× is 12 s of (virtual) wall time, written every
+        // 0.5 s.
+        assert!(writes >= 20, "only {writes} writes");
+        drop(server); // ends the event stream, and with it the client
+        client.join().expect("client thread");
     });
-    // 120 s of vehicle time at 10× is 12 s of wall time: live writes every 0.5 s and
-    // the server polls every 0.25 s, so a page gets ≈ 2 updates per wall second.
-    let newest: Vec<f64> = seen.iter().map(|x| x.1).collect();
-    assert!(seen.len() >= 12, "only {} updates: {newest:?}", seen.len());
+    let newest: Vec<f64> = seen.iter().map(|x| x.0).collect();
+    assert!(seen.len() >= 20, "only {} updates: {newest:?}", seen.len());
     assert!(
         newest.windows(2).all(|w| w[1] >= w[0]),
         "the newest state went back in time: {newest:?}"
     );
     assert!(newest.last().copied().unwrap_or(0.0) >= 119.0, "{newest:?}");
-    // At least once per second: the median wall gap between updates that advanced
-    // the clock (a replan can stall the live thread for a few tenths of a second).
-    let adv: Vec<f64> = seen
-        .windows(2)
-        .filter(|w| w[1].1 > w[0].1)
-        .map(|w| w[1].0 - w[0].0)
-        .collect();
-    let mut gaps = adv.clone();
-    gaps.sort_by(f64::total_cmp);
-    let median = gaps[gaps.len() / 2];
-    eprintln!(
-        "update gaps (wall s): median {median:.3}, worst {:.3}",
-        gaps[gaps.len() - 1]
-    );
-    assert!(median <= 1.0, "median gap {median} s: {gaps:?}");
     // Both markers are on the map and move between the first and the last update.
     let known = |p: &Vec<[f64; 2]>| p.iter().all(|q| q[0].is_finite() && q[1].is_finite());
     let first = &seen
         .iter()
-        .find(|x| known(&x.2))
+        .find(|x| known(&x.1))
         .expect("a state with both UAVs")
-        .2;
-    let last = &seen[seen.len() - 1].2;
+        .1;
+    let last = &seen[seen.len() - 1].1;
     assert_eq!(last.len(), 2);
     for (i, (a, b)) in first.iter().zip(last).enumerate() {
         let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
         assert!(d > 20.0, "UAV {} moved only {d} m ({a:?} → {b:?})", i + 1);
     }
+}
+
+/// The same pair over real UDP sockets on 127.0.0.1, on the wall clock at 2×: live's
+/// ports are bound (the OS picks them) before the fleet starts, so nothing is sent to
+/// a port nobody holds. Asserted is only what holds at any machine speed: the
+/// mission ends, every UAV flies a delivered plan, readings arrive, and the log
+/// replays to the same files.
+#[test]
+fn udp_links_fly_a_short_mission_on_the_wall_clock() {
+    let s = short("", "mission");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let n = s.live.as_ref().unwrap().vehicles.len();
+    let gcs: Vec<UdpTransport> = (0..n)
+        .map(|_| UdpTransport::open(Endpoint::In(([127, 0, 0, 1], 0).into())).unwrap())
+        .collect();
+    let fleet: Vec<Box<dyn Transport>> = gcs
+        .iter()
+        .map(|g| {
+            Box::new(UdpTransport::open(Endpoint::Out(g.local_addr().unwrap())).unwrap())
+                as Box<dyn Transport>
+        })
+        .collect();
+    let gcs: Vec<Box<dyn Transport>> = gcs
+        .into_iter()
+        .map(|g| Box::new(g) as Box<dyn Transport>)
+        .collect();
+    let driver = LiveDriver::new(&s, &out, &LiveOptions::default(), gcs, 0).unwrap();
+    // 2×, not 10×: a replan every 2.5 s of wall time. On the wall clock the session
+    // plans in its own loop, so an upload under way when the next plan is ready is
+    // superseded; at 10× on a loaded machine (8 tests on 2 cores) every upload of a
+    // UAV was superseded in 30 s (seen once). At 2× a plan has 2.5 s of wall time to
+    // arrive against 0.1–1 s of planning.
+    let opts = FlySimOptions {
+        speed: 2.0,
+        ..Default::default()
+    };
+    let sim = FlySim::new(&s, &opts, fleet).unwrap();
+    let stop = AtomicBool::new(false);
+    let (session, report) = std::thread::scope(|sc| {
+        let live = sc.spawn(|| driver.run(&AtomicBool::new(false)));
+        let fleet = sc.spawn(|| sim.run(&stop));
+        let session = live.join().expect("live thread").expect("live run");
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        (session, fleet.join().expect("fleet thread").expect("fly-sim"))
+    });
+    assert!(session.finished, "{:?}", session.counters);
+    for (i, v) in session.vehicles.iter().enumerate() {
+        assert!(
+            v.good.is_some(),
+            "UAV {i} has no delivered plan: {:?}; {report:?}",
+            session.counters
+        );
+        assert!(report.missions_accepted[i] >= 1);
+    }
+    assert!(session.counters.get("readings") > 0);
+    assert_replays_bit_identically(&out, &dir.path().join("replay"));
 }

@@ -1,15 +1,14 @@
 //! MAVLink on the wire: one datagram in, one verdict and message out; one message in,
-//! one signed or unsigned MAVLink 2 frame out; and a UDP socket per vehicle.
+//! one signed or unsigned MAVLink 2 frame out; a [`Link`] frames messages over any
+//! [`Transport`](super::transport::Transport).
 //!
 //! Framing, CRC and signing are the `mavlink` crate's. A datagram is `Malformed` when it
 //! holds no CRC-valid frame of the dialect, `BadSignature` when signing is on and the
 //! frame is unsigned or wrongly signed.
-use std::net::{SocketAddr, UdpSocket};
-
 pub use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::{MAVLinkMessageRaw, MavHeader, MavlinkVersion, Message};
 
-use super::spec::Endpoint;
+use super::transport::Transport;
 
 /// What the link layer made of a datagram.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -84,49 +83,24 @@ pub fn encode(
     out
 }
 
-/// A UDP socket for one vehicle (non-blocking).
-pub struct UdpLink {
-    socket: UdpSocket,
-    /// Where sends go: fixed for `udpout`, the last sender for `udpin`.
-    peer: Option<SocketAddr>,
-    fixed: bool,
+/// MAVLink over one [`Transport`]: one frame per datagram, our own sequence numbers.
+pub struct Link {
+    transport: Box<dyn Transport>,
     seq: u8,
 }
 
-impl UdpLink {
-    pub fn open(ep: Endpoint) -> std::io::Result<Self> {
-        let (socket, peer, fixed) = match ep {
-            Endpoint::In(a) => (UdpSocket::bind(a)?, None, false),
-            Endpoint::Out(a) => (UdpSocket::bind("127.0.0.1:0")?, Some(a), true),
-        };
-        socket.set_nonblocking(true)?;
-        Ok(Self {
-            socket,
-            peer,
-            fixed,
-            seq: 0,
-        })
-    }
-
-    pub fn local_addr(&self) -> Option<SocketAddr> {
-        self.socket.local_addr().ok()
+impl Link {
+    pub fn new(transport: Box<dyn Transport>) -> Self {
+        Self { transport, seq: 0 }
     }
 
     /// One datagram if one is waiting.
     pub fn recv(&mut self, buf: &mut [u8]) -> Option<usize> {
-        match self.socket.recv_from(buf) {
-            Ok((n, from)) => {
-                if !self.fixed {
-                    self.peer = Some(from);
-                }
-                Some(n)
-            }
-            Err(_) => None,
-        }
+        self.transport.recv(buf)
     }
 
     /// Send one message; `false` when there is nobody to send to yet (udpin before the
-    /// first packet) or the socket refused.
+    /// first packet) or the transport refused.
     pub fn send(
         &mut self,
         sysid: u8,
@@ -134,18 +108,9 @@ impl UdpLink {
         msg: &MavMessage,
         signing: Option<&Signing>,
     ) -> bool {
-        let Some(peer) = self.peer else {
-            return false;
-        };
         let bytes = encode(sysid, compid, self.seq, msg, signing);
         self.seq = self.seq.wrapping_add(1);
-        !bytes.is_empty() && self.socket.send_to(&bytes, peer).is_ok()
-    }
-
-    /// Send raw bytes to the peer (tests: malformed input).
-    pub fn send_raw(&mut self, bytes: &[u8]) -> bool {
-        self.peer
-            .is_some_and(|p| self.socket.send_to(bytes, p).is_ok())
+        !bytes.is_empty() && self.transport.send(&bytes)
     }
 }
 

@@ -4,7 +4,8 @@
 //! - `spec.rs`: the scenario's `[live]` section (per UAV: connection, system id,
 //!   sensor name, command mode, timeout, signing key).
 //! - `link.rs`: MAVLink 2 framing, CRC and signing (the `mavlink` crate, dialect
-//!   `ardupilotmega`), one UDP socket per vehicle.
+//!   `ardupilotmega`) over a `transport.rs` link: a UDP socket per vehicle, or an
+//!   in-memory pipe.
 //! - `mission.rs`: the upload protocol, ground-station side, sans-IO.
 //! - `registry.rs`: per UAV last heard, lost / rejoined, position history, readings,
 //!   plans.
@@ -13,7 +14,8 @@
 //! - `replan.rs`: the cost map (35)–(41) and plan (42) every `D_t`, missions and guided
 //!   targets, the recorded planner outcomes.
 //! - `outputs.rs`: the run directory, atomically; `log.rs`: the JSON-lines log.
-//! - `driver.rs`: sockets and the wall clock around a session; `replay.rs`.
+//! - `driver.rs`: the links and a clock around a session (`poll` at a given wall
+//!   time; `run` on the wall clock); `replay.rs`.
 //! - `sim/`: the simulated fleet (autopilot side of the protocol, sans-IO; vehicle
 //!   model; the UDP driver).
 //!
@@ -28,8 +30,9 @@ pub mod log;
 mod mission;
 pub mod sim;
 mod spec;
+pub mod transport;
 
-pub use link::{check, decode, encode, name_of, MavMessage, Signing, UdpLink, Verdict};
+pub use link::{check, decode, encode, name_of, Link, MavMessage, Signing, Verdict};
 pub use mission::{Step, Upload, UploadOutcome, UploadTimeouts};
 pub use spec::{read_signing_key, Autopilot, CommandMode, Endpoint, LiveSpec, VehicleLink};
 mod outputs;
@@ -43,5 +46,5 @@ pub use session::Session;
 mod driver;
 mod replay;
 
-pub use driver::{run_live, LiveOptions, GCS_COMPONENT, TICK_MS};
+pub use driver::{open_udp, run_live, unix_now_s, LiveDriver, LiveOptions, Poll, GCS_COMPONENT, TICK_MS};
 pub use replay::{replay, ReplayReport};

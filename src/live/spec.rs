@@ -126,7 +126,7 @@ fn five() -> u32 {
 pub enum Endpoint {
     /// Bind here; reply to the last sender.
     In(SocketAddr),
-    /// Bind an ephemeral port on 127.0.0.1 and send here.
+    /// Bind an ephemeral port (on 127.0.0.1 for a loopback peer) and send here.
     Out(SocketAddr),
 }
 

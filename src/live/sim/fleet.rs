@@ -16,8 +16,9 @@ use rand_distr::StandardNormal;
 
 use super::autopilot::{MissionReceiver, ReceiverFaults};
 use super::vehicle::SimVehicle;
-use crate::live::link::{check, decode, Signing, UdpLink, Verdict};
+use crate::live::link::{check, decode, Link, Signing, Verdict};
 use crate::live::spec::Endpoint;
+use crate::live::transport::{Transport, UdpTransport};
 use crate::process::{integrate, ProcessStepper};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
@@ -57,117 +58,201 @@ pub struct FlySimReport {
     pub t_end: f64,
 }
 
-/// Run the simulated fleet until `t_stop` or until `stop` is set.
-pub fn fly_sim(
-    s: &Scenario,
-    opts: &FlySimOptions,
-    stop: &AtomicBool,
-) -> Result<FlySimReport, String> {
+/// The simulated fleet, stepped by its driver: [`telemetry`](Self::telemetry) at t,
+/// [`listen`](Self::listen) to the ground station (as often as the driver likes),
+/// [`advance`](Self::advance) to t + dt. [`fly_sim`] paces it on the wall clock over
+/// UDP; `lockstep` runs it against `live` on a virtual clock.
+pub struct FlySim {
+    opts: FlySimOptions,
+    live: crate::live::LiveSpec,
+    frame: crate::geo::LocalFrame,
+    model: crate::process::ProcessModel,
+    theta: Vec<f64>,
+    c: Vec<f64>,
+    dt: f64,
+    t_stop: f64,
+    t_end: f64,
+    steps: usize,
+    k: usize,
+    links: Vec<Link>,
+    signing: Vec<Option<Signing>>,
+    uavs: Vec<SimVehicle>,
+    rx: Vec<MissionReceiver>,
+    rng: ChaCha8Rng,
+    drop_rng: ChaCha8Rng,
+    report: FlySimReport,
+    truth: String,
+    record_every: usize,
+    hb_every: usize,
+    noise_std: f64,
+    noise_relative: f64,
+    dropout: f64,
+    ops: [crate::process::Operators; 3],
+    rk: ProcessStepper,
+    buf: Vec<u8>,
+    autopilot: MavAutopilot,
+}
+
+/// One UDP transport per `[[live.vehicles]]`: an ephemeral port of ours that sends to
+/// the address of its `connection` (the ground station's end).
+pub fn open_udp(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
     let live = s
         .live
         .as_ref()
         .ok_or("fly-sim needs a [live] section naming the vehicles")?;
-    let frame = s
-        .geo
-        .as_ref()
-        .ok_or("fly-sim needs a [geo] section (the vehicles report latitude/longitude)")?
-        .frame();
-    let speed = if opts.speed > 0.0 { opts.speed } else { 1.0 };
-    let model = s.process_model();
-    let grid = model.grid;
-    let theta = s.theta();
-    let n = model.n_states();
-    let dt = s.observer.dt;
-    let t_stop = opts.t_stop.unwrap_or(s.process.t_end + 3.0);
-    let mut c = vec![0.0; n];
-    integrate(
-        &model,
-        &mut c,
-        &theta,
-        s.process.t_start,
-        0.0,
-        s.process.dt,
-        |_, _| {},
-    );
-
-    let mut links = Vec::new();
-    for v in &live.vehicles {
-        let ep = Endpoint::parse(&v.connection)?;
-        // The GCS's address; we send to it from an ephemeral port of our own.
-        links.push(UdpLink::open(Endpoint::Out(ep.addr())).map_err(|e| e.to_string())?);
-    }
-    let sign = |link_id: u8| opts.signing_key.map(|k| Signing::new(k, link_id));
-    let signing: Vec<Option<Signing>> = (0..links.len()).map(|i| sign(i as u8)).collect();
-    let mut uavs: Vec<SimVehicle> = s
-        .uavs
+    live.vehicles
         .iter()
-        .map(|u| {
-            SimVehicle::new(
-                u.params.clone().unwrap_or_else(|| s.vehicle.clone()),
-                UavState { q: u.q0, r: u.r0 },
-            )
+        .enumerate()
+        .map(|(i, v)| {
+            let ep = Endpoint::parse(&v.connection)?;
+            UdpTransport::open(Endpoint::Out(ep.addr()))
+                .map(|t| Box::new(t) as Box<dyn Transport>)
+                .map_err(|e| format!("live.vehicles[{i}]: {}: {e}", v.connection))
         })
-        .collect();
-    let mut rx: Vec<MissionReceiver> = live
-        .vehicles
-        .iter()
-        .map(|v| MissionReceiver::new((v.system_id, v.component_id), opts.faults))
-        .collect();
+        .collect()
+}
 
-    let mut rng = ChaCha8Rng::seed_from_u64(s.sensing.seed);
-    let mut drop_rng = ChaCha8Rng::seed_from_u64(opts.seed ^ 0x5eed);
-    let mut report = FlySimReport {
-        missions_accepted: vec![0; uavs.len()],
-        readings_sent: vec![0; uavs.len()],
-        readings_dropped: vec![0; uavs.len()],
-        ..Default::default()
-    };
-    let mut truth = String::from("t");
-    for i in 0..theta.len() {
-        truth.push_str(&format!(",theta_{}", i + 1));
-    }
-    for i in 0..n {
-        truth.push_str(&format!(",c_{i}"));
-    }
-    truth.push('\n');
-    let record_every = ((s.strategies.record_dt / dt).round() as usize).max(1);
-    let hb_every = ((1.0 / dt).round() as usize).max(1);
-
-    let mut o0 = model.operators(0.0);
-    let mut om = o0.clone();
-    let mut o1 = o0.clone();
-    // The scenario's scheme (RK4 for `central`, SSP-RK3 for `upwind`/`tvd`), as the
-    // closed loop's truth steps.
-    let mut rk = ProcessStepper::new(&model);
-    let wall0 = Instant::now();
-    let mut buf = vec![0u8; 2048];
-    let steps = (t_stop / dt).round() as usize;
-    let autopilot = if opts.ardupilot_home {
-        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA
-    } else {
-        MavAutopilot::MAV_AUTOPILOT_PX4
-    };
-    for k in 0..=steps {
-        if stop.load(Ordering::Relaxed) {
-            break;
+impl FlySim {
+    /// The fleet at t = 0 (the truth spun up from `process.t_start`), one link per
+    /// `[[live.vehicles]]` in order.
+    pub fn new(
+        s: &Scenario,
+        opts: &FlySimOptions,
+        links: Vec<Box<dyn Transport>>,
+    ) -> Result<Self, String> {
+        let live = s
+            .live
+            .clone()
+            .ok_or("fly-sim needs a [live] section naming the vehicles")?;
+        let frame = s
+            .geo
+            .as_ref()
+            .ok_or("fly-sim needs a [geo] section (the vehicles report latitude/longitude)")?
+            .frame();
+        if links.len() != live.vehicles.len() {
+            return Err(format!(
+                "{} links for {} [[live.vehicles]]",
+                links.len(),
+                live.vehicles.len()
+            ));
         }
-        let t = k as f64 * dt;
+        let model = s.process_model();
+        let theta = s.theta();
+        let n = model.n_states();
+        let dt = s.observer.dt;
+        let t_stop = opts.t_stop.unwrap_or(s.process.t_end + 3.0);
+        let mut c = vec![0.0; n];
+        integrate(
+            &model,
+            &mut c,
+            &theta,
+            s.process.t_start,
+            0.0,
+            s.process.dt,
+            |_, _| {},
+        );
+        let sign = |link_id: u8| opts.signing_key.map(|k| Signing::new(k, link_id));
+        let signing: Vec<Option<Signing>> = (0..links.len()).map(|i| sign(i as u8)).collect();
+        let uavs: Vec<SimVehicle> = s
+            .uavs
+            .iter()
+            .map(|u| {
+                SimVehicle::new(
+                    u.params.clone().unwrap_or_else(|| s.vehicle.clone()),
+                    UavState { q: u.q0, r: u.r0 },
+                )
+            })
+            .collect();
+        let rx: Vec<MissionReceiver> = live
+            .vehicles
+            .iter()
+            .map(|v| MissionReceiver::new((v.system_id, v.component_id), opts.faults))
+            .collect();
+        let mut truth = String::from("t");
+        for i in 0..theta.len() {
+            truth.push_str(&format!(",theta_{}", i + 1));
+        }
+        for i in 0..n {
+            truth.push_str(&format!(",c_{i}"));
+        }
+        truth.push('\n');
+        let o0 = model.operators(0.0);
+        // The scenario's scheme (RK4 for `central`, SSP-RK3 for `upwind`/`tvd`), as
+        // the closed loop's truth steps.
+        let rk = ProcessStepper::new(&model);
+        let n_uavs = uavs.len();
+        Ok(Self {
+            opts: opts.clone(),
+            frame,
+            theta,
+            c,
+            dt,
+            t_stop,
+            t_end: s.process.t_end,
+            steps: (t_stop / dt).round() as usize,
+            k: 0,
+            links: links.into_iter().map(Link::new).collect(),
+            signing,
+            uavs,
+            rx,
+            rng: ChaCha8Rng::seed_from_u64(s.sensing.seed),
+            drop_rng: ChaCha8Rng::seed_from_u64(opts.seed ^ 0x5eed),
+            report: FlySimReport {
+                missions_accepted: vec![0; n_uavs],
+                readings_sent: vec![0; n_uavs],
+                readings_dropped: vec![0; n_uavs],
+                ..Default::default()
+            },
+            truth,
+            record_every: ((s.strategies.record_dt / dt).round() as usize).max(1),
+            hb_every: ((1.0 / dt).round() as usize).max(1),
+            noise_std: s.sensing.noise_std,
+            noise_relative: s.sensing.noise_relative,
+            dropout: s.sensing.dropout,
+            ops: [o0.clone(), o0.clone(), o0],
+            rk,
+            buf: vec![0u8; 2048],
+            autopilot: if opts.ardupilot_home {
+                MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA
+            } else {
+                MavAutopilot::MAV_AUTOPILOT_PX4
+            },
+            live,
+            model,
+        })
+    }
+
+    /// Vehicle time, s.
+    pub fn t(&self) -> f64 {
+        self.k as f64 * self.dt
+    }
+
+    /// Whether the fleet has reached `t_stop` (its telemetry at `t_stop` is the last).
+    pub fn done(&self) -> bool {
+        self.k >= self.steps || self.t() >= self.t_stop
+    }
+
+    /// The truth row (every `record_dt`) and every UAV's telemetry at t: position,
+    /// the sensor's reading (with the scenario's noise and dropout), and at 1 Hz the
+    /// heartbeat and `MISSION_CURRENT`.
+    pub fn telemetry(&mut self) {
+        let (k, t) = (self.k, self.t());
         let ms = (t * 1000.0).round() as u32;
-        if k % record_every == 0 && t <= s.process.t_end + 1e-9 {
-            truth.push_str(&format!("{t}"));
-            for v in theta.iter().chain(&c) {
-                truth.push_str(&format!(",{v:e}"));
+        if k % self.record_every == 0 && t <= self.t_end + 1e-9 {
+            self.truth.push_str(&format!("{t}"));
+            for v in self.theta.iter().chain(&self.c) {
+                self.truth.push_str(&format!(",{v:e}"));
             }
-            truth.push('\n');
+            self.truth.push('\n');
         }
-        // Telemetry at t.
-        for (i, u) in uavs.iter().enumerate() {
-            if is_silent(opts, i, t) {
+        let grid = self.model.grid;
+        for i in 0..self.uavs.len() {
+            if is_silent(&self.opts, i, t) {
                 continue;
             }
-            let vcfg = &live.vehicles[i];
-            let (lat, lon) = frame.to_geodetic(u.state.q);
-            let en = frame.velocity_to_east_north(lat, lon, u.state.r);
+            let u = &self.uavs[i];
+            let (lat, lon) = self.frame.to_geodetic(u.state.q);
+            let en = self.frame.velocity_to_east_north(lat, lon, u.state.r);
             let mut out = vec![MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                 time_boot_ms: ms,
                 lat: (lat * 1e7).round() as i32,
@@ -179,16 +264,16 @@ pub fn fly_sim(
                 vz: 0,
                 hdg: u16::MAX,
             })];
-            let dropped = s.sensing.dropout > 0.0 && rng.random::<f64>() < s.sensing.dropout;
+            let dropped = self.dropout > 0.0 && self.rng.random::<f64>() < self.dropout;
             let row = sensor_rows(&grid, SensorModel::Point, Some(u.state.q))[0];
-            let mut y = row.dot(&c);
-            if s.sensing.noise_std > 0.0 || s.sensing.noise_relative > 0.0 {
+            let mut y = row.dot(&self.c);
+            if self.noise_std > 0.0 || self.noise_relative > 0.0 {
                 // y = C c (1 + ρ ε₂) + σ ε₁ (`sensing.noise_relative`).
-                let e: f64 = rng.sample(StandardNormal);
-                let mut noise = s.sensing.noise_std * e;
-                if s.sensing.noise_relative > 0.0 {
-                    let e2: f64 = rng.sample(StandardNormal);
-                    noise += s.sensing.noise_relative * y * e2;
+                let e: f64 = self.rng.sample(StandardNormal);
+                let mut noise = self.noise_std * e;
+                if self.noise_relative > 0.0 {
+                    let e2: f64 = self.rng.sample(StandardNormal);
+                    noise += self.noise_relative * y * e2;
                 }
                 y += noise;
             }
@@ -196,151 +281,160 @@ pub fn fly_sim(
                 out.push(MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
                     time_boot_ms: ms,
                     value: y as f32,
-                    name: vcfg.sensor.as_str().into(),
+                    name: self.live.vehicles[i].sensor.as_str().into(),
                 }));
             }
-            if k % hb_every == 0 {
+            if k % self.hb_every == 0 {
                 out.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
                     custom_mode: 0,
                     mavtype: MavType::MAV_TYPE_QUADROTOR,
-                    autopilot,
+                    autopilot: self.autopilot,
                     base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
                         | MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED,
                     system_status: MavState::MAV_STATE_ACTIVE,
                     mavlink_version: 3,
                 }));
                 out.push(MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-                    seq: (u.current_seq(t) + usize::from(opts.ardupilot_home)) as u16,
+                    seq: (u.current_seq(t) + usize::from(self.opts.ardupilot_home)) as u16,
                     ..Default::default()
                 }));
             }
             for m in out {
                 let reading = matches!(m, MavMessage::NAMED_VALUE_FLOAT(_));
-                let (sent0, dropped0) = (report.packets_sent, report.packets_dropped);
-                send(
-                    &mut links[i],
-                    vcfg.system_id,
-                    vcfg.component_id,
-                    &m,
-                    signing[i].as_ref(),
-                    opts.drop,
-                    &mut drop_rng,
-                    &mut report,
-                );
+                let (sent0, dropped0) = (self.report.packets_sent, self.report.packets_dropped);
+                self.send(i, &m);
                 if reading {
-                    report.readings_sent[i] += report.packets_sent - sent0;
-                    report.readings_dropped[i] += report.packets_dropped - dropped0;
+                    self.report.readings_sent[i] += self.report.packets_sent - sent0;
+                    self.report.readings_dropped[i] += self.report.packets_dropped - dropped0;
                 }
             }
         }
-        if t >= t_stop {
-            break;
+    }
+
+    /// Send one message on UAV `i`'s link, or lose it to the `drop` fault.
+    fn send(&mut self, i: usize, m: &MavMessage) {
+        if self.opts.drop > 0.0 && self.drop_rng.random::<f64>() < self.opts.drop {
+            self.report.packets_dropped += 1;
+            return;
         }
-        // Listen until the wall clock reaches t + dt.
-        let deadline = wall0 + Duration::from_secs_f64((t + dt) / speed);
-        loop {
-            let now_ms = wall0.elapsed().as_millis() as u64;
-            for i in 0..links.len() {
-                while let Some(len) = links[i].recv(&mut buf) {
-                    if is_silent(opts, i, t)
-                        || (opts.drop > 0.0 && drop_rng.random::<f64>() < opts.drop)
+        let v = &self.live.vehicles[i];
+        if self.links[i].send(v.system_id, v.component_id, m, self.signing[i].as_ref()) {
+            self.report.packets_sent += 1;
+        }
+    }
+
+    /// Take every waiting datagram (at wall time `now_ms`, for the mission protocol's
+    /// timeouts) and answer it; then the receivers' timed resends. Returns whether
+    /// anything arrived.
+    pub fn listen(&mut self, now_ms: u64) -> bool {
+        let t = self.t();
+        let mut any = false;
+        for i in 0..self.links.len() {
+            while let Some(len) = self.links[i].recv(&mut self.buf) {
+                any = true;
+                if is_silent(&self.opts, i, t)
+                    || (self.opts.drop > 0.0 && self.drop_rng.random::<f64>() < self.opts.drop)
+                {
+                    self.report.packets_dropped += 1;
+                    continue;
+                }
+                let bytes = &self.buf[..len];
+                if check(bytes, self.signing[i].as_ref()).0 != Verdict::Ok {
+                    continue;
+                }
+                let Some((sys, comp, msg)) = decode(bytes) else {
+                    continue;
+                };
+                let me = self.live.vehicles[i].system_id;
+                let r = self.rx[i].on_message(now_ms, (sys, comp), &msg);
+                if let Some(items) = r.mission {
+                    if self.uavs[i]
+                        .start_mission(t, &items, self.opts.ardupilot_home, &self.frame)
+                        .is_ok()
                     {
-                        report.packets_dropped += 1;
-                        continue;
-                    }
-                    let bytes = &buf[..len];
-                    if check(bytes, signing[i].as_ref()).0 != Verdict::Ok {
-                        continue;
-                    }
-                    let Some((sys, comp, msg)) = decode(bytes) else {
-                        continue;
-                    };
-                    let vcfg = &live.vehicles[i];
-                    let r = rx[i].on_message(now_ms, (sys, comp), &msg);
-                    if let Some(items) = r.mission {
-                        if uavs[i]
-                            .start_mission(t, &items, opts.ardupilot_home, &frame)
-                            .is_ok()
-                        {
-                            report.missions_accepted[i] += 1;
-                        }
-                    }
-                    for m in r.send {
-                        send(
-                            &mut links[i],
-                            vcfg.system_id,
-                            vcfg.component_id,
-                            &m,
-                            signing[i].as_ref(),
-                            opts.drop,
-                            &mut drop_rng,
-                            &mut report,
-                        );
-                    }
-                    if let Some((p, v)) = guided_target(&msg, vcfg.system_id, &frame) {
-                        let _ = uavs[i].go_to(t, p, v);
+                        self.report.missions_accepted[i] += 1;
                     }
                 }
-                let vcfg = &live.vehicles[i];
-                for m in rx[i].on_tick(now_ms).send {
-                    send(
-                        &mut links[i],
-                        vcfg.system_id,
-                        vcfg.component_id,
-                        &m,
-                        signing[i].as_ref(),
-                        opts.drop,
-                        &mut drop_rng,
-                        &mut report,
-                    );
+                for m in r.send {
+                    self.send(i, &m);
+                }
+                if let Some((p, v)) = guided_target(&msg, me, &self.frame) {
+                    let _ = self.uavs[i].go_to(t, p, v);
                 }
             }
-            let now = Instant::now();
-            if now >= deadline {
-                break;
+            for m in self.rx[i].on_tick(now_ms).send {
+                self.send(i, &m);
             }
-            std::thread::sleep((deadline - now).min(Duration::from_millis(1)));
         }
-        // Advance the truth and the UAVs over [t, t + dt].
-        model.update(t + 0.5 * dt, &mut om);
-        model.update(t + dt, &mut o1);
-        rk.step(&model, [&mut o0, &mut om, &mut o1], &mut c, &theta, dt);
-        std::mem::swap(&mut o0, &mut o1);
-        for u in uavs.iter_mut() {
+        any
+    }
+
+    /// Step the truth and the UAVs over [t, t + dt].
+    pub fn advance(&mut self) {
+        let (t, dt) = (self.t(), self.dt);
+        let [o0, om, o1] = &mut self.ops;
+        self.model.update(t + 0.5 * dt, om);
+        self.model.update(t + dt, o1);
+        self.rk
+            .step(&self.model, [o0, om, o1], &mut self.c, &self.theta, dt);
+        std::mem::swap(o0, o1);
+        for u in self.uavs.iter_mut() {
             u.step(t, dt);
         }
-        report.t_end = t + dt;
+        self.k += 1;
+        self.report.t_end = self.t();
     }
-    if let Some(p) = &opts.truth {
-        write_atomic(p, truth.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+
+    /// Write the truth file (when asked for) and hand back the report.
+    pub fn finish(self) -> Result<FlySimReport, String> {
+        if let Some(p) = &self.opts.truth {
+            write_atomic(p, self.truth.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+        }
+        Ok(self.report)
     }
-    Ok(report)
+
+    /// Fly on the wall clock at `opts.speed` until `t_stop` or until `stop` is set.
+    pub fn run(mut self, stop: &AtomicBool) -> Result<FlySimReport, String> {
+        let speed = if self.opts.speed > 0.0 {
+            self.opts.speed
+        } else {
+            1.0
+        };
+        let wall0 = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            self.telemetry();
+            if self.done() {
+                break;
+            }
+            // Listen until the wall clock reaches t + dt.
+            let deadline = wall0 + Duration::from_secs_f64((self.t() + self.dt) / speed);
+            loop {
+                self.listen(wall0.elapsed().as_millis() as u64);
+                let now = Instant::now();
+                if now >= deadline {
+                    break;
+                }
+                std::thread::sleep((deadline - now).min(Duration::from_millis(1)));
+            }
+            self.advance();
+        }
+        self.finish()
+    }
+}
+
+/// Run the simulated fleet over UDP until `t_stop` or until `stop` is set.
+pub fn fly_sim(
+    s: &Scenario,
+    opts: &FlySimOptions,
+    stop: &AtomicBool,
+) -> Result<FlySimReport, String> {
+    FlySim::new(s, opts, open_udp(s)?)?.run(stop)
 }
 
 fn is_silent(opts: &FlySimOptions, i: usize, t: f64) -> bool {
     opts.silent
         .iter()
         .any(|&(j, t1, t2)| j == i && t >= t1 && t < t2)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn send(
-    link: &mut UdpLink,
-    sys: u8,
-    comp: u8,
-    m: &MavMessage,
-    signing: Option<&Signing>,
-    drop: f64,
-    rng: &mut ChaCha8Rng,
-    report: &mut FlySimReport,
-) {
-    if drop > 0.0 && rng.random::<f64>() < drop {
-        report.packets_dropped += 1;
-        return;
-    }
-    if link.send(sys, comp, m, signing) {
-        report.packets_sent += 1;
-    }
 }
 
 /// A guided target for system `me`: ArduPilot's `SET_POSITION_TARGET_GLOBAL_INT`
