@@ -120,13 +120,17 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
     let (session, sim) = fly(&s, opts, &out);
     assert!(session.finished, "live reached t_end");
     assert!((session.k_obs_t() - 300.0).abs() < 1e-9);
-    // Both UAVs took most plans: 61 replans at D_t = 5 s over [0, 300] s, 1.7 s of wall
-    // time apart at 3×; on a loaded machine an upload still under way when the next
-    // plan is ready is superseded (seen: 0 to 16 of 122), never failed.
+    // Both UAVs flew every plan: 60 replans at D_t = 5 s in [0, 300) s, each
+    // uploaded within its step (lockstep), none superseded, and what live counted as
+    // accepted is what the fleet accepted.
     eprintln!("missions accepted {:?}", sim.missions_accepted);
     for (i, m) in sim.missions_accepted.iter().enumerate() {
-        assert!(*m >= 40, "UAV {i} accepted only {m} missions");
+        assert_eq!(*m, 60, "UAV {i} accepted {m} missions");
     }
+    assert_eq!(
+        session.counters.get("uploads_accepted") as usize,
+        sim.missions_accepted.iter().sum::<usize>()
+    );
     assert_eq!(
         session.counters.get("uploads_failed"),
         0,
@@ -156,24 +160,20 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
         "live: ∫‖θ−θ̂‖ = {it:.4}, ∫‖c−ĉ‖ = {ic:.2}; run: {rt:.4}, {rc:.2}; {:?}",
         session.counters
     );
-    // Within 25 % of the closed loop (the bound). Live differs by its timing
-    // alone (the sensing is noise-free): readings are assimilated `assimilation_lag_s`
-    // = 1 s of vehicle time after the boundary, each plan reaches its UAVs that second
-    // plus the planning time (× the speed) later, and the missions are straight legs
-    // timed by DO_CHANGE_SPEED instead of the closed loop's timed splines. The first
-    // leg makes up the lag (`first_leg`: area 1 at t + D_t); until a plan arrives the
-    // UAV flies the previous one, so where the new plan changed its mind the paths
-    // part. Measured: at 3× live gave 1.934 and 86.16 against 1.941 and 86.05 (17 of
-    // the 60 plans identical); at 10×, where plans arrive 1–3 s of vehicle time late,
-    // ∫‖θ−θ̂‖ stayed within 6 % but ∫‖c−ĉ‖ fell 10–33 % below (57–78): the paths part
-    // at t ≈ 27 s, the first sharp turn. The closed loop itself moves by < 0.05 % when
-    // a start moves by 1 m, so the difference is the timing, not chaos in the planner.
+    // In lockstep a plan reaches its UAVs in the step it is made, so live differs
+    // from the closed loop only by what live does differently by design: readings are
+    // assimilated `assimilation_lag_s` = 1 s of vehicle time after the boundary, and
+    // missions are straight legs timed by DO_CHANGE_SPEED instead of the closed loop's
+    // timed splines (the first leg makes up the lag). Measured: 1.9151 and 85.76
+    // against 1.9409 and 86.05 (−1.3 %, −0.3 %). The bound is 5 %: four times the
+    // larger gap, far inside the 25 %, which held the wall-clock runs (at 10×,
+    // plans 1–3 s late, ∫‖c−ĉ‖ fell 10–33 % below).
     assert!(
-        (it - rt).abs() <= 0.25 * rt,
+        (it - rt).abs() <= 0.05 * rt,
         "∫‖θ−θ̂‖: live {it} vs run {rt}"
     );
     assert!(
-        (ic - rc).abs() <= 0.25 * rc,
+        (ic - rc).abs() <= 0.05 * rc,
         "∫‖c−ĉ‖: live {ic} vs run {rc}"
     );
 
