@@ -189,6 +189,14 @@ enum Command {
         /// Sign with this key file (32 raw bytes or 64 hex digits).
         #[arg(long)]
         signing_key: Option<PathBuf>,
+        /// Seconds before t = 0 that the autopilots booted: one value for all, or one
+        /// per UAV (comma-separated). Try it with `[live].clock = "system_time"`.
+        #[arg(long, value_delimiter = ',')]
+        boot_offset: Vec<f64>,
+        /// `ID:S`: readings come from component ID (e.g. 191, a companion computer)
+        /// whose clock booted S seconds before t = 0.
+        #[arg(long)]
+        sensor_component: Option<String>,
     },
     /// Fly the `[live]` vehicles over MAVLink: assimilate their readings, replan every
     /// D_t and send the plans; writes the run directory and `log.jsonl` as it goes.
@@ -438,9 +446,11 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             seed,
             truth,
             signing_key,
+            boot_offset,
+            sensor_component,
         } => {
             let s = Scenario::load(&scenario)?;
-            let opts = app::fly_sim_options(
+            let mut opts = app::fly_sim_options(
                 speed,
                 drop,
                 (nack_first, ignore_first, legacy_request, ardupilot_home),
@@ -449,6 +459,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 truth,
                 signing_key.as_deref(),
             )?;
+            app::fly_sim_clocks(&mut opts, &boot_offset, sensor_component.as_deref())?;
             let stop = std::sync::atomic::AtomicBool::new(false);
             let r =
                 spillsense::live::sim::fly_sim(&s, &opts, &stop).map_err(app::AppError::Invalid)?;

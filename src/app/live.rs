@@ -69,7 +69,39 @@ pub fn fly_sim_options(
         truth,
         t_stop: None,
         signing_key,
+        boot_offset_s: Vec::new(),
+        sensor_component: None,
     })
+}
+
+/// `fly-sim --boot-offset S[,S…] --sensor-component ID:S`: the vehicles' boot clocks.
+/// The offsets themselves are checked when the fleet starts (it knows the UAVs).
+pub fn fly_sim_clocks(
+    opts: &mut FlySimOptions,
+    boot_offset_s: &[f64],
+    sensor_component: Option<&str>,
+) -> Result<(), AppError> {
+    opts.boot_offset_s = boot_offset_s.to_vec();
+    opts.sensor_component = sensor_component
+        .map(|text| {
+            let bad = || {
+                AppError::Invalid(format!(
+                    "--sensor-component `{text}`: expected ID:S (component id 1–255, boot s before t = 0), e.g. 191:1200"
+                ))
+            };
+            let (id, b) = text.split_once(':').ok_or_else(bad)?;
+            let component_id: u8 = id.parse().map_err(|_| bad())?;
+            let boot_offset_s: f64 = b.parse().map_err(|_| bad())?;
+            if component_id == 0 {
+                return Err(bad());
+            }
+            Ok(crate::live::sim::SensorComponent {
+                component_id,
+                boot_offset_s,
+            })
+        })
+        .transpose()?;
+    Ok(())
 }
 
 /// Median and worst of a list (ms).

@@ -6,6 +6,8 @@
 //! - `link.rs`: MAVLink 2 framing, CRC and signing (the `mavlink` crate, dialect
 //!   `ardupilotmega`) over a `transport.rs` link: a UDP socket per vehicle, or an
 //!   in-memory pipe.
+//! - `clock.rs`: mission time from `time_boot_ms`, or from each component's
+//!   `SYSTEM_TIME` (`[live].clock`).
 //! - `mission.rs`: the upload protocol, ground-station side, sans-IO.
 //! - `registry.rs`: per UAV last heard, lost / rejoined, position history, readings,
 //!   plans.
@@ -24,6 +26,7 @@
 //! The driver logs each event before the session consumes it; replay feeds the same
 //! events to a new session. The one machine-dependent step, a planner solve cut short
 //! by its time budget, is recorded in the log and reused by replay (see `replan.rs`).
+mod clock;
 mod link;
 pub mod log;
 #[allow(deprecated)] // legacy MISSION_REQUEST is answered on purpose
@@ -32,6 +35,7 @@ pub mod sim;
 mod spec;
 pub mod transport;
 
+pub use clock::{BootClocks, ClockEvent, ClockSource};
 pub use link::{check, decode, encode, name_of, Link, MavMessage, Signing, Verdict};
 pub use mission::{Step, Upload, UploadOutcome, UploadTimeouts};
 pub use spec::{read_signing_key, Autopilot, CommandMode, Endpoint, LiveSpec, VehicleLink};

@@ -3,10 +3,12 @@
 //! verdict) and clock ticks in, messages to send and log lines out. It reads no clock
 //! and no socket, so `replay` feeding the logged stream gets the same state.
 //!
-//! **Time.** The estimate follows the vehicles' clock: a message stamped
-//! `time_boot_ms` is at vehicle time `t = time_boot_ms / 1000` s (fly-sim boots its
-//! vehicles at scenario `t = 0`). The session clock `T` is the latest vehicle time
-//! heard. The observer (18)–(24), (33)–(34) steps `[t_k, t_k + dt]` on the nodes
+//! **Time.** The estimate follows the vehicles' clocks: a message stamped
+//! `time_boot_ms` is at mission time `t` by `[live].clock` ([`super::clock`]):
+//! `time_boot_ms / 1000` s under `boot` (fly-sim boots its vehicles at `t = 0`), or
+//! through its component's `SYSTEM_TIME` under `system_time`. A message whose
+//! component's clock is not known yet is held (up to [`HELD_MAX`] per component) and
+//! taken in order once it is. The session clock `T` is the latest mission time heard. The observer (18)–(24), (33)–(34) steps `[t_k, t_k + dt]` on the nodes
 //! `t_k = k dt` (`dt = observer.dt`) once `T ≥ t_{k+1} + assimilation_lag_s`; a reading
 //! belongs to its nearest node and arrives too late when that node was used. Wall time
 //! drives only the link: upload timeouts and "lost" (`timeout_s` of silence).
@@ -24,6 +26,7 @@ use std::sync::{Arc, Mutex};
 use mavlink::dialects::ardupilotmega::{MavAutopilot, MavMessage};
 use serde_json::json;
 
+use super::clock::{BootClocks, ClockEvent};
 use super::link::{decode, name_of, Verdict};
 use super::log::{from_hex, Event, Line, PlanRecord};
 use super::mission::{UploadOutcome, UploadTimeouts};
@@ -39,6 +42,10 @@ use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
 use crate::simulation::strategies::GramianCost;
 use crate::simulation::{Assimilator, Readings};
+
+/// Messages held per (system, component) while its clock is unknown: 60 s of
+/// telemetry at 10 Hz. Beyond, they are refused as `clock_unknown`.
+pub const HELD_MAX: usize = 600;
 
 /// The session: registry, observer, planner and the outputs in memory.
 pub struct Session {
@@ -60,8 +67,12 @@ pub struct Session {
     pub(super) planner: RecedingPlanner<OraclePlanner>,
     pub(super) oracle: Arc<Mutex<Oracle>>,
     pub(super) timeouts: UploadTimeouts,
-    /// Latest vehicle time heard, s.
+    /// Latest mission time heard, s.
     pub clock_t: f64,
+    /// Each component's boot clock against mission time (`[live].clock`).
+    pub clocks: BootClocks,
+    /// Timed messages waiting for their component's clock: (link, system, component).
+    held: Vec<(usize, (u8, u8), MavMessage)>,
     pub now_ms: u64,
     pub out: Outputs,
     /// Lines for the log, drained by the driver.
@@ -128,6 +139,8 @@ impl Session {
             oracle,
             timeouts,
             clock_t: f64::NEG_INFINITY,
+            clocks: BootClocks::new(live.clock, start_unix_s(s)?),
+            held: Vec::new(),
             now_ms: 0,
             out,
             log: Vec::new(),
@@ -253,8 +266,10 @@ impl Session {
                 self.vehicles[link].ardupilot =
                     Some(h.autopilot == MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA);
             }
-            MavMessage::GLOBAL_POSITION_INT(p) => self.position(link, p),
-            MavMessage::NAMED_VALUE_FLOAT(r) => self.reading(link, r),
+            MavMessage::SYSTEM_TIME(st) => self.system_time(link, (sys, comp), st),
+            MavMessage::GLOBAL_POSITION_INT(_) | MavMessage::NAMED_VALUE_FLOAT(_) => {
+                self.timed(link, (sys, comp), msg.clone())
+            }
             MavMessage::MISSION_CURRENT(c) => self.vehicles[link].mission_seq = Some(c.seq),
             MavMessage::MISSION_ACK(_)
             | MavMessage::MISSION_REQUEST_INT(_)
@@ -270,6 +285,80 @@ impl Session {
         }
     }
 
+    /// A `SYSTEM_TIME`: learn the component's clock; once it is known, take what was
+    /// held for it.
+    fn system_time(
+        &mut self,
+        link: usize,
+        id: (u8, u8),
+        st: &mavlink::dialects::ardupilotmega::SYSTEM_TIME_DATA,
+    ) {
+        if self.clocks.source() == super::clock::ClockSource::Boot {
+            return;
+        }
+        match self.clocks.observe(id, st.time_unix_usec, st.time_boot_ms) {
+            ClockEvent::Learning | ClockEvent::Tracking => {}
+            ClockEvent::Known { boot_unix_s, samples } => {
+                let boot_t = self.clocks.boot_t(id);
+                self.counters.add("clocks_known", 1);
+                self.decision(json!({"clock": {"link": link, "system": id.0, "component": id.1,
+                    "boot_unix_s": boot_unix_s, "boot_t": boot_t, "samples": samples}}));
+                let (mine, rest): (Vec<_>, Vec<_>) =
+                    std::mem::take(&mut self.held).into_iter().partition(|h| h.1 == id);
+                self.held = rest;
+                for (l, id, m) in mine {
+                    self.timed(l, id, m);
+                }
+            }
+            ClockEvent::Jump { by_s } => self.reject(
+                "clock_jump",
+                link,
+                format!(
+                    "SYSTEM_TIME of ({}, {}) {by_s:+.3} s from its clock; not used",
+                    id.0, id.1
+                ),
+            ),
+            ClockEvent::Reset {
+                from_unix_s,
+                to_unix_s,
+            } => {
+                self.counters.add("clock_reset", 1);
+                self.decision(json!({"clock_reset": {"link": link, "system": id.0,
+                    "component": id.1, "from_unix_s": from_unix_s, "to_unix_s": to_unix_s}}));
+            }
+        }
+    }
+
+    /// A position or reading: at its mission time, or held until its clock is known.
+    fn timed(&mut self, link: usize, id: (u8, u8), msg: MavMessage) {
+        let ms = match &msg {
+            MavMessage::GLOBAL_POSITION_INT(p) => p.time_boot_ms,
+            MavMessage::NAMED_VALUE_FLOAT(r) => r.time_boot_ms,
+            _ => return,
+        };
+        let Some(t) = self.clocks.mission_t(id, ms) else {
+            if self.held.iter().filter(|h| h.1 == id).count() < HELD_MAX {
+                self.counters.add("held_for_clock", 1);
+                self.held.push((link, id, msg));
+            } else {
+                self.reject(
+                    "clock_unknown",
+                    link,
+                    format!(
+                        "({}, {}) has sent no usable SYSTEM_TIME; {HELD_MAX} messages held",
+                        id.0, id.1
+                    ),
+                );
+            }
+            return;
+        };
+        match &msg {
+            MavMessage::GLOBAL_POSITION_INT(p) => self.position(link, p, t),
+            MavMessage::NAMED_VALUE_FLOAT(r) => self.reading(link, r, t),
+            _ => {}
+        }
+    }
+
     fn see_time(&mut self, t: f64) {
         if t > self.clock_t {
             self.clock_t = t;
@@ -280,8 +369,8 @@ impl Session {
         &mut self,
         link: usize,
         p: &mavlink::dialects::ardupilotmega::GLOBAL_POSITION_INT_DATA,
+        t: f64,
     ) {
-        let t = p.time_boot_ms as f64 / 1000.0;
         let (lat, lon) = (p.lat as f64 * 1e-7, p.lon as f64 * 1e-7);
         if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) {
             return self.reject(
@@ -316,13 +405,13 @@ impl Session {
         &mut self,
         link: usize,
         r: &mavlink::dialects::ardupilotmega::NAMED_VALUE_FLOAT_DATA,
+        t: f64,
     ) {
         let name = name_of(&r.name[..]);
         if name != self.live.vehicles[link].sensor {
             self.counters.add("other_named_value", 1);
             return;
         }
-        let t = r.time_boot_ms as f64 / 1000.0;
         let y = r.value as f64;
         self.counters.add("readings", 1);
         self.see_time(t);
@@ -487,5 +576,14 @@ impl Session {
                 }
             }
         }
+    }
+}
+
+/// `[geo].start_time` as Unix s, when given (required by `clock = "system_time"`).
+fn start_unix_s(s: &Scenario) -> Result<Option<f64>, String> {
+    match s.geo.as_ref().and_then(|g| g.epoch()) {
+        None => Ok(None),
+        Some(Ok(e)) => Ok(Some(e.unix_seconds)),
+        Some(Err(e)) => Err(format!("geo.{}: {}", e.key, e.reason)),
     }
 }

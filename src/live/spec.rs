@@ -5,6 +5,7 @@
 //! [live]
 //! gcs_system_id = 255        # our MAVLink system id
 //! assimilation_lag_s = 1.0   # s of vehicle time a reading may arrive late
+//! clock = "boot"             # or "system_time": t from SYSTEM_TIME and [geo].start_time
 //! [[live.vehicles]]
 //! connection = "udpin:127.0.0.1:14551"   # or "udpout:HOST:PORT"
 //! system_id = 1
@@ -99,6 +100,11 @@ pub struct LiveSpec {
     pub item_timeout_ms: u64,
     #[serde(default = "five")]
     pub retries: u32,
+    /// Where mission time comes from: `boot` (`time_boot_ms`, fly-sim) or
+    /// `system_time` (each component's `SYSTEM_TIME` against `[geo].start_time`; see
+    /// `clock.rs`).
+    #[serde(default)]
+    pub clock: super::clock::ClockSource,
     pub vehicles: Vec<VehicleLink>,
 }
 

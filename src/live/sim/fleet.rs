@@ -4,7 +4,10 @@
 //! `HEARTBEAT` at 1 Hz, `GLOBAL_POSITION_INT` and the sensor's `NAMED_VALUE_FLOAT` (the
 //! point row of (9) applied to `c`, plus the scenario's noise and dropout) every step
 //! (10 Hz at `dt = 0.1 s`) and `MISSION_CURRENT` at 1 Hz, all stamped with vehicle time
-//! `time_boot_ms = round(1000 t)` (boot at scenario `t = 0`).
+//! `time_boot_ms = round(1000 (t + b))`, where `b` is how long before scenario `t = 0`
+//! the vehicle booted (`--boot-offset`, default 0). With `[geo].start_time` every
+//! component also sends `SYSTEM_TIME` at 1 Hz (UTC against its boot clock), as
+//! ArduPilot and PX4 do once they have GPS time.
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -44,6 +47,22 @@ pub struct FlySimOptions {
     pub t_stop: Option<f64>,
     /// Sign outgoing packets with this key (and refuse unsigned ones).
     pub signing_key: Option<[u8; 32]>,
+    /// How long before mission t = 0 each UAV's autopilot booted, s: empty for all at
+    /// t = 0, one value for all, or one per UAV. Its `time_boot_ms` is
+    /// `1000 (t + offset)`.
+    pub boot_offset_s: Vec<f64>,
+    /// Readings from a second component (a companion computer) with a boot clock of
+    /// its own.
+    pub sensor_component: Option<SensorComponent>,
+}
+
+/// A sensor on its own MAVLink component (`fly-sim --sensor-component ID:S`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorComponent {
+    /// Its component id (191 is MAV_COMP_ID_ONBOARD_COMPUTER).
+    pub component_id: u8,
+    /// How long before mission t = 0 it booted, s.
+    pub boot_offset_s: f64,
 }
 
 /// What a fly-sim run did.
@@ -91,6 +110,31 @@ pub struct FlySim {
     rk: ProcessStepper,
     buf: Vec<u8>,
     autopilot: MavAutopilot,
+    /// Per UAV, s before t = 0 that its autopilot booted.
+    boot: Vec<f64>,
+    /// `[geo].start_time`, Unix s: `SYSTEM_TIME` is sent when it is known.
+    start_unix_s: Option<f64>,
+}
+
+/// Per-UAV boot offsets from `opts.boot_offset_s`, checked: finite, ≥ 0, and small
+/// enough that `time_boot_ms` fits its u32 until `t_stop`.
+fn boot_offsets(opts: &FlySimOptions, n: usize, t_stop: f64) -> Result<Vec<f64>, String> {
+    let v = match opts.boot_offset_s.len() {
+        0 => vec![0.0; n],
+        1 => vec![opts.boot_offset_s[0]; n],
+        m if m == n => opts.boot_offset_s.clone(),
+        m => return Err(format!("--boot-offset: {m} values for {n} UAVs (give one, or one per UAV)")),
+    };
+    let sensor = opts.sensor_component.map(|c| c.boot_offset_s);
+    let max_s = u32::MAX as f64 / 1000.0 - t_stop;
+    for b in v.iter().chain(sensor.iter()) {
+        if !(b.is_finite() && *b >= 0.0 && *b <= max_s) {
+            return Err(format!(
+                "--boot-offset {b}: must be in [0, {max_s:.0}] s (time_boot_ms is a u32 of ms)"
+            ));
+        }
+    }
+    Ok(v)
 }
 
 /// One UDP transport per `[[live.vehicles]]`: an ephemeral port of ours that sends to
@@ -181,7 +225,15 @@ impl FlySim {
         // the closed loop's truth steps.
         let rk = ProcessStepper::new(&model);
         let n_uavs = uavs.len();
+        let boot = boot_offsets(opts, n_uavs, t_stop)?;
+        let start_unix_s = match s.geo.as_ref().and_then(|g| g.epoch()) {
+            Some(Ok(e)) => Some(e.unix_seconds),
+            Some(Err(e)) => return Err(format!("geo.{}: {}", e.key, e.reason)),
+            None => None,
+        };
         Ok(Self {
+            boot,
+            start_unix_s,
             opts: opts.clone(),
             frame,
             theta,
@@ -237,7 +289,8 @@ impl FlySim {
     /// heartbeat and `MISSION_CURRENT`.
     pub fn telemetry(&mut self) {
         let (k, t) = (self.k, self.t());
-        let ms = (t * 1000.0).round() as u32;
+        let boot_ms = |b: f64| ((t + b) * 1000.0).round() as u32;
+        let sensor = self.opts.sensor_component;
         if k % self.record_every == 0 && t <= self.t_end + 1e-9 {
             self.truth.push_str(&format!("{t}"));
             for v in self.theta.iter().chain(&self.c) {
@@ -251,9 +304,10 @@ impl FlySim {
                 continue;
             }
             let u = &self.uavs[i];
+            let ms = boot_ms(self.boot[i]);
             let (lat, lon) = self.frame.to_geodetic(u.state.q);
             let en = self.frame.velocity_to_east_north(lat, lon, u.state.r);
-            let mut out = vec![MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            let out = vec![MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                 time_boot_ms: ms,
                 lat: (lat * 1e7).round() as i32,
                 lon: (lon * 1e7).round() as i32,
@@ -277,15 +331,41 @@ impl FlySim {
                 }
                 y += noise;
             }
+            let autopilot = self.live.vehicles[i].component_id;
+            let mut out: Vec<(u8, MavMessage)> = out.into_iter().map(|m| (autopilot, m)).collect();
             if !dropped && row.len > 0 {
-                out.push(MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
-                    time_boot_ms: ms,
-                    value: y as f32,
-                    name: self.live.vehicles[i].sensor.as_str().into(),
-                }));
+                let (comp, ms) = match sensor {
+                    Some(c) => (c.component_id, boot_ms(c.boot_offset_s)),
+                    None => (autopilot, ms),
+                };
+                out.push((
+                    comp,
+                    MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+                        time_boot_ms: ms,
+                        value: y as f32,
+                        name: self.live.vehicles[i].sensor.as_str().into(),
+                    }),
+                ));
+            }
+            if let (true, Some(start)) = (k % self.hb_every == 0, self.start_unix_s) {
+                // SYSTEM_TIME: UTC (µs) against the component's boot clock.
+                let unix_us = ((start + t) * 1e6).round() as u64;
+                let mut clocks = vec![(autopilot, ms)];
+                if let Some(c) = sensor {
+                    clocks.push((c.component_id, boot_ms(c.boot_offset_s)));
+                }
+                for (comp, ms) in clocks {
+                    out.push((
+                        comp,
+                        MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+                            time_unix_usec: unix_us,
+                            time_boot_ms: ms,
+                        }),
+                    ));
+                }
             }
             if k % self.hb_every == 0 {
-                out.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                out.push((autopilot, MavMessage::HEARTBEAT(HEARTBEAT_DATA {
                     custom_mode: 0,
                     mavtype: MavType::MAV_TYPE_QUADROTOR,
                     autopilot: self.autopilot,
@@ -293,16 +373,16 @@ impl FlySim {
                         | MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED,
                     system_status: MavState::MAV_STATE_ACTIVE,
                     mavlink_version: 3,
-                }));
-                out.push(MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+                })));
+                out.push((autopilot, MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
                     seq: (u.current_seq(t) + usize::from(self.opts.ardupilot_home)) as u16,
                     ..Default::default()
-                }));
+                })));
             }
-            for m in out {
+            for (comp, m) in out {
                 let reading = matches!(m, MavMessage::NAMED_VALUE_FLOAT(_));
                 let (sent0, dropped0) = (self.report.packets_sent, self.report.packets_dropped);
-                self.send(i, &m);
+                self.send_as(i, comp, &m);
                 if reading {
                     self.report.readings_sent[i] += self.report.packets_sent - sent0;
                     self.report.readings_dropped[i] += self.report.packets_dropped - dropped0;
@@ -311,14 +391,19 @@ impl FlySim {
         }
     }
 
-    /// Send one message on UAV `i`'s link, or lose it to the `drop` fault.
+    /// Send one message from UAV `i`'s autopilot, or lose it to the `drop` fault.
     fn send(&mut self, i: usize, m: &MavMessage) {
+        self.send_as(i, self.live.vehicles[i].component_id, m)
+    }
+
+    /// Send one message from component `comp` of UAV `i`.
+    fn send_as(&mut self, i: usize, comp: u8, m: &MavMessage) {
         if self.opts.drop > 0.0 && self.drop_rng.random::<f64>() < self.opts.drop {
             self.report.packets_dropped += 1;
             return;
         }
         let v = &self.live.vehicles[i];
-        if self.links[i].send(v.system_id, v.component_id, m, self.signing[i].as_ref()) {
+        if self.links[i].send(v.system_id, comp, m, self.signing[i].as_ref()) {
             self.report.packets_sent += 1;
         }
     }

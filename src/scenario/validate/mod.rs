@@ -188,6 +188,14 @@ impl Scenario {
         if let Some(l) = &self.live {
             l.validate(self.uavs.len())
                 .map_err(|e| FieldError::new("live", e))?;
+            let start = self.geo.as_ref().and_then(|g| g.start_time.as_ref());
+            if l.clock == crate::live::ClockSource::SystemTime && start.is_none() {
+                return Err(FieldError::new(
+                    "live.clock",
+                    "`system_time` maps each vehicle's clock to UTC, and mission t = 0 is \
+                     [geo].start_time, which this scenario does not give",
+                ));
+            }
         }
         self.check_mission()?;
         self.check_sensing()?;
