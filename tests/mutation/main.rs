@@ -3,10 +3,10 @@
 //! Every numeric key of every section that `run` reads (`grid`, `process`, `sources`,
 //! `sensing`, `observer`, `costmap`, `planner`, `vehicle`, `uavs` with their own
 //! `params`, `strategies`), each element of an array on its own, is set to −1, 0, NaN,
-//! +∞, −∞ and 10³⁰⁰ (an integer key also to `i64::MAX`) in the paper scenario (shortened to 5 s, with a plan every 2.5 s so
-//! that a run plans twice), and so are the cases of issue 25: starts outside the
-//! domain, two UAVs on one start, a huge time limit, and a planner backend this build
-//! lacks. Each case must end in one of two ways:
+//! +∞, −∞ and 10³⁰⁰ (an integer key also to `i64::MAX`) in the paper scenario
+//! (shortened to 5 s, with a plan every 2.5 s so that a run plans twice), and so are
+//! the cases of issue 25: starts outside the domain, two UAVs on one start, a huge
+//! time limit, and a planner backend this build lacks. Each case must end in one of two ways:
 //!
 //! - an error at load that names the key: `ScenarioError::Invalid` whose key is the
 //!   mutated key path, or the array that holds the mutated element (`uavs[1].q0` for
@@ -20,16 +20,20 @@
 //!
 //! Anything else, and any panic (counted with `catch_unwind`), fails the test. Run with
 //! `--nocapture` for the counts, and with `MUTATION_VERBOSE=1` for every case.
+mod finite;
+mod toml_paths;
+
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
 use spillsense::app::build_strategy;
 use spillsense::scenario::{Scenario, ScenarioError, StrategyKind};
-use spillsense::simulation::{
-    run, Observe, PlanEvent, RunOptions, RunSummary, Snapshot, StepRecord,
-};
+use spillsense::simulation::{run, Observe, RunOptions};
 use toml::Value;
+
+use finite::Finite;
+use toml_paths::{floats, get, numeric_paths, segments, set};
 
 /// Vehicle seconds of each run, and the planner step: plans at 0 and 2.5 s.
 const T_END: f64 = 5.0;
@@ -58,82 +62,6 @@ fn base() -> Value {
     let vehicle = get(&v, "vehicle").clone();
     set(&mut v, "uavs[0].params", vehicle);
     v
-}
-
-fn floats(x: &[f64]) -> Value {
-    Value::Array(x.iter().map(|&f| Value::Float(f)).collect())
-}
-
-/// `a.b[2].c` → `["a", "b", "[2]", "c"]`.
-fn segments(path: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    for part in path.split('.') {
-        let (name, rest) = part.split_at(part.find('[').unwrap_or(part.len()));
-        if !name.is_empty() {
-            out.push(name.to_string());
-        }
-        for idx in rest.split_inclusive(']') {
-            out.push(idx.to_string());
-        }
-    }
-    out
-}
-
-fn index(seg: &str) -> Option<usize> {
-    seg.strip_prefix('[')?.strip_suffix(']')?.parse().ok()
-}
-
-fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
-    segments(path).iter().fold(v, |v, s| match index(s) {
-        Some(i) => &v[i],
-        None => &v[s.as_str()],
-    })
-}
-
-/// Set `path` (tables created as needed).
-fn set(v: &mut Value, path: &str, new: Value) {
-    let segs = segments(path);
-    let (last, init) = segs.split_last().unwrap();
-    let mut cur = v;
-    for s in init {
-        cur = match index(s) {
-            Some(i) => &mut cur.as_array_mut().unwrap()[i],
-            None => cur
-                .as_table_mut()
-                .unwrap()
-                .entry(s.clone())
-                .or_insert_with(|| Value::Table(Default::default())),
-        };
-    }
-    match index(last) {
-        Some(i) => cur.as_array_mut().unwrap()[i] = new,
-        None => {
-            cur.as_table_mut().unwrap().insert(last.clone(), new);
-        }
-    }
-}
-
-/// The key path of every number under `v` (array elements one by one).
-fn numeric_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
-    match v {
-        Value::Integer(_) | Value::Float(_) => out.push(prefix.to_string()),
-        Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                numeric_paths(x, &format!("{prefix}[{i}]"), out);
-            }
-        }
-        Value::Table(t) => {
-            for (k, x) in t {
-                let p = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                numeric_paths(x, &p, out);
-            }
-        }
-        _ => {}
-    }
 }
 
 /// The sections `run` reads (`mission`, `geo` and `live` are not among them).
@@ -283,99 +211,6 @@ fn strategy_for(key: &str) -> StrategyKind {
         ("strategies", Some("lawnmower")) => StrategyKind::Lawnmower,
         ("strategies", Some("random_cost")) => StrategyKind::RandomCost,
         _ => StrategyKind::Adaptive,
-    }
-}
-
-/// Records the first non-finite number any output carries.
-#[derive(Default)]
-struct Finite {
-    bad: Option<String>,
-    records: usize,
-}
-
-impl Finite {
-    fn check(&mut self, what: &str, t: f64, values: impl IntoIterator<Item = f64>) {
-        if self.bad.is_none() {
-            if let Some(v) = values.into_iter().find(|v| !v.is_finite()) {
-                self.bad = Some(format!("{what} = {v} at t = {t}"));
-            }
-        }
-    }
-}
-
-fn flat(points: &[[f64; 2]]) -> impl Iterator<Item = f64> + '_ {
-    points.iter().flatten().copied()
-}
-
-impl Observe for Finite {
-    fn observe_step(&mut self, r: &StepRecord<'_>) {
-        self.records += 1;
-        let t = r.t;
-        self.check("t", t, [r.t]);
-        self.check(
-            "errors",
-            t,
-            [
-                r.theta_error,
-                r.concentration_error,
-                r.chi3_error,
-                r.plan_seconds,
-            ],
-        );
-        for (what, v) in [
-            ("theta_hat", r.theta_hat),
-            ("estimate", r.estimate),
-            ("variance", r.variance),
-            ("concentration", r.concentration),
-            ("chi3", r.chi3),
-            ("theta_std", r.theta_std),
-        ] {
-            self.check(what, t, v.iter().copied());
-        }
-        self.check("positions", t, flat(r.positions));
-        self.check("references", t, flat(r.references));
-        self.check("sources", t, flat(r.sources));
-    }
-
-    fn observe_plan(&mut self, t: f64, e: &PlanEvent) {
-        self.check("plan times", t, [e.cost_seconds, e.plan_seconds]);
-        if let Some(c) = &e.cost {
-            self.check("cost map", t, c.values().iter().copied());
-        }
-    }
-
-    fn observe_snapshot(&mut self, s: &Snapshot) {
-        let t = s.t;
-        self.check("snapshot", t, s.chi3_abs.iter().copied());
-        self.check("snapshot", t, s.concentration.iter().copied());
-        self.check("snapshot", t, s.estimate.iter().copied());
-        for p in &s.paths {
-            self.check("snapshot paths", t, flat(p));
-        }
-    }
-
-    fn observe_final(&mut self, s: &RunSummary) {
-        let opt = [
-            s.theta_error_t100,
-            s.theta_error_t300,
-            s.concentration_error_t100,
-            s.concentration_error_t300,
-        ];
-        self.check(
-            "summary",
-            f64::NAN,
-            [
-                s.theta_error_integral,
-                s.concentration_error_integral,
-                s.chi3_error_integral,
-                s.wall_seconds,
-                s.plan_seconds_max,
-                s.plan_seconds_mean,
-            ]
-            .into_iter()
-            .chain(opt.into_iter().flatten())
-            .chain(s.final_theta_hat.iter().copied()),
-        );
     }
 }
 
