@@ -197,6 +197,10 @@ enum Command {
         /// whose clock booted S seconds before t = 0.
         #[arg(long)]
         sensor_component: Option<String>,
+        /// `UAV:T`: UAV (1-based) sits disarmed on deck until T s of vehicle time, then
+        /// arms in the mode its `command` needs; repeatable.
+        #[arg(long = "arm-at")]
+        arm_at: Vec<String>,
     },
     /// Fly the `[live]` vehicles over MAVLink: assimilate their readings, replan every
     /// D_t and send the plans; writes the run directory and `log.jsonl` as it goes.
@@ -448,6 +452,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             signing_key,
             boot_offset,
             sensor_component,
+            arm_at,
         } => {
             let s = Scenario::load(&scenario)?;
             let mut opts = app::fly_sim_options(
@@ -459,7 +464,12 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 truth,
                 signing_key.as_deref(),
             )?;
-            app::fly_sim_clocks(&mut opts, &boot_offset, sensor_component.as_deref())?;
+            app::fly_sim_vehicle_flags(
+                &mut opts,
+                &boot_offset,
+                sensor_component.as_deref(),
+                &arm_at,
+            )?;
             let stop = std::sync::atomic::AtomicBool::new(false);
             let r =
                 spillsense::live::sim::fly_sim(&s, &opts, &stop).map_err(app::AppError::Invalid)?;

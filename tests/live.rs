@@ -901,3 +901,96 @@ fn clock_bad_input_is_counted_and_never_assimilated_at_a_wrong_time() {
     // A clock of another component of the same vehicle is its own: still unknown.
     assert_eq!(session.clocks.boot_t((1, 191)), None);
 }
+
+/// UAV 2 sits disarmed on deck for the first 60 s, then arms in AUTO: it is not
+/// planned for before, the other UAV is planned alone, and UAV 2 joins the plans
+/// within one `D_t` of arming.
+#[test]
+fn a_disarmed_uav_waits_and_joins_within_one_replan_of_arming() {
+    let s = for_t_end(90.0, "");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: SPEED,
+        arm_at: vec![(1, 60.0)],
+        ..Default::default()
+    };
+    let (session, sim) = fly(&s, opts, &out);
+    assert!(session.finished);
+    let d = log_decisions(&out);
+    let plans: Vec<(f64, serde_json::Value)> = d
+        .iter()
+        .filter(|v| v.get("plans").is_some())
+        .map(|v| (v["t"].as_f64().unwrap(), v["uavs"].clone()))
+        .collect();
+    assert!(!plans.is_empty());
+    let d_t = s.costmap.dt_plan;
+    for (t, uavs) in &plans {
+        if *t < 60.0 {
+            assert_eq!(uavs, &serde_json::json!([0]), "t = {t}: planned for a disarmed UAV");
+        } else if *t >= 60.0 + d_t {
+            assert_eq!(uavs, &serde_json::json!([0, 1]), "t = {t}: UAV 2 armed at 60 s");
+        }
+    }
+    assert!(plans.iter().any(|(t, u)| *t <= 60.0 + d_t && *u == serde_json::json!([0, 1])));
+    // Each replan before the arming counted UAV 2 as waiting; the mode changes were
+    // logged (disarmed AUTO → armed AUTO).
+    let waits = d.iter().filter(|v| v.get("waiting").is_some()).count();
+    assert!(waits >= 11, "{waits} replans with a waiting UAV");
+    let modes: Vec<&serde_json::Value> = d.iter().filter_map(|v| v.get("mode")).collect();
+    assert!(modes.iter().any(|m| m["uav"] == 1 && m["armed"] == false && m["mode"] == "AUTO.MISSION"));
+    assert!(modes.iter().any(|m| m["uav"] == 1 && m["follows"] == true));
+    // It flew once armed: missions accepted after 60 s only.
+    assert!(sim.missions_accepted[1] >= 4, "{:?}", sim.missions_accepted);
+}
+
+/// A vehicle whose mode flaps every second: every change counted and logged, no panic,
+/// and it is planned for only at replans that find it in AUTO.
+#[test]
+fn a_flapping_mode_is_counted_and_planned_only_when_it_follows() {
+    use mavlink::dialects::ardupilotmega::*;
+    use spillsense::live::log::{to_hex, Event};
+    use spillsense::live::{encode, MavMessage, Verdict};
+    let s = scenario("");
+    let mut session = Session::new(&s, None, 0).unwrap();
+    for k in 0..10u32 {
+        let (base, custom) = spillsense::live::modes::mode_for(
+            MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            MavType::MAV_TYPE_QUADROTOR,
+            spillsense::live::CommandMode::Mission,
+        );
+        let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: if k % 2 == 0 { custom } else { 6 }, // AUTO, RTL
+            mavtype: MavType::MAV_TYPE_QUADROTOR,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: base | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        });
+        session.handle(&Event::Packet {
+            wall_ms: 1000 * k as u64,
+            link: 0,
+            verdict: Verdict::Ok,
+            hex: to_hex(&encode(1, 1, 0, &hb, None)),
+        });
+        let r = session.vehicles[0].readiness.as_ref().unwrap();
+        assert_eq!(r.follows, k % 2 == 0, "k = {k}: {r:?}");
+        assert_eq!(r.mode, if k % 2 == 0 { "AUTO" } else { "RTL" });
+    }
+    assert_eq!(session.counters.get("mode_changes"), 9);
+    // A heartbeat from another component of the same system (a camera) is not the
+    // autopilot's.
+    let cam = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_CAMERA,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        ..Default::default()
+    });
+    session.handle(&Event::Packet {
+        wall_ms: 20_000,
+        link: 0,
+        verdict: Verdict::Ok,
+        hex: to_hex(&encode(1, 100, 0, &cam, None)),
+    });
+    assert_eq!(session.counters.get("mode_changes"), 9);
+    assert_eq!(session.vehicles[0].readiness.as_ref().unwrap().mode, "RTL");
+}

@@ -71,17 +71,37 @@ pub fn fly_sim_options(
         signing_key,
         boot_offset_s: Vec::new(),
         sensor_component: None,
+        arm_at: Vec::new(),
     })
 }
 
-/// `fly-sim --boot-offset S[,S…] --sensor-component ID:S`: the vehicles' boot clocks.
-/// The offsets themselves are checked when the fleet starts (it knows the UAVs).
-pub fn fly_sim_clocks(
+/// `fly-sim --boot-offset S[,S…] --sensor-component ID:S --arm-at UAV:T`: the
+/// vehicles' boot clocks and when they arm. The offsets themselves are checked when
+/// the fleet starts (it knows the UAVs).
+pub fn fly_sim_vehicle_flags(
     opts: &mut FlySimOptions,
     boot_offset_s: &[f64],
     sensor_component: Option<&str>,
+    arm_at: &[String],
 ) -> Result<(), AppError> {
     opts.boot_offset_s = boot_offset_s.to_vec();
+    opts.arm_at = arm_at
+        .iter()
+        .map(|a| {
+            let bad = || {
+                AppError::Invalid(format!(
+                    "--arm-at `{a}`: expected UAV:T (UAV from 1, t ≥ 0 s), e.g. 2:60"
+                ))
+            };
+            let (u, t) = a.split_once(':').ok_or_else(bad)?;
+            let u: usize = u.parse().map_err(|_| bad())?;
+            let t: f64 = t.parse().map_err(|_| bad())?;
+            if u == 0 || !(t.is_finite() && t >= 0.0) {
+                return Err(bad());
+            }
+            Ok((u - 1, t))
+        })
+        .collect::<Result<_, _>>()?;
     opts.sensor_component = sensor_component
         .map(|text| {
             let bad = || {

@@ -42,7 +42,7 @@ pub use large_area::{
     generate_large_area, large_area_ais, EddyTideFlow, LARGE_AREA_MMSI, LARGE_AREA_ORIGIN,
     LARGE_AREA_SHIPS, LARGE_AREA_START, LARGE_AREA_TOML,
 };
-pub use live::{fly_sim_clocks, fly_sim_options, live, median_worst, replay, session_report};
+pub use live::{fly_sim_options, fly_sim_vehicle_flags, live, median_worst, replay, session_report};
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
 pub use sweep_csv::runs_csv;

@@ -8,6 +8,7 @@
 //!   in-memory pipe.
 //! - `clock.rs`: mission time from `time_boot_ms`, or from each component's
 //!   `SYSTEM_TIME` (`[live].clock`).
+//! - `modes.rs`: arming and flight modes from `HEARTBEAT`, per autopilot.
 //! - `mission.rs`: the upload protocol, ground-station side, sans-IO.
 //! - `registry.rs`: per UAV last heard, lost / rejoined, position history, readings,
 //!   plans.
@@ -31,6 +32,7 @@ mod link;
 pub mod log;
 #[allow(deprecated)] // legacy MISSION_REQUEST is answered on purpose
 mod mission;
+pub mod modes;
 pub mod sim;
 mod spec;
 pub mod transport;

@@ -205,6 +205,11 @@ impl Session {
         let doc = serde_json::json!({
             "counters": self.counters,
             "lost_now": lost,
+            // Heard but not armed in a mode that follows our commands (`modes.rs`).
+            "waiting_now": self.vehicles.iter().map(|v| v.last_heard_ms.is_some()
+                && !v.readiness.as_ref().is_some_and(|r| r.follows)).collect::<Vec<bool>>(),
+            "mode_now": self.vehicles.iter().map(|v| v.readiness.as_ref().map(|r| r.mode.clone()))
+                .collect::<Vec<Option<String>>>(),
             "last_delivered_plan": delivered,
             "observer_t": self.asm.t(),
             "observer_error": self.observer_error.as_ref().map(|e| e.to_string()),

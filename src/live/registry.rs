@@ -49,6 +49,9 @@ pub struct Vehicle {
     pub lost: bool,
     /// `HEARTBEAT.autopilot == MAV_AUTOPILOT_ARDUPILOTMEGA`.
     pub ardupilot: Option<bool>,
+    /// Armed and mode from the last autopilot heartbeat (`modes.rs`); planned for only
+    /// when it `follows`.
+    pub readiness: Option<super::modes::Readiness>,
     pub fixes: VecDeque<Fix>,
     /// Reading and the position at its time, per observer node index.
     pub readings: BTreeMap<usize, (f64, [f64; 2])>,

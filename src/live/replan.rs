@@ -143,15 +143,29 @@ impl Session {
     /// Replan `j` at `t = j D_t`.
     pub(super) fn replan(&mut self, j: usize, t: f64) {
         let boundary_ms = self.now_ms;
+        // Heard, not lost, armed and in a mode that follows our commands (`modes.rs`);
+        // the others wait for a later replan.
+        let heard = |v: &&super::registry::Vehicle| !v.lost && v.last_heard_ms.is_some();
+        let waiting: Vec<usize> = self
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| heard(v) && !v.readiness.as_ref().is_some_and(|r| r.follows))
+            .map(|(i, _)| i)
+            .collect();
+        if !waiting.is_empty() {
+            self.counters.add("waiting", waiting.len() as u64);
+            self.decision(json!({"plan": j, "t": t, "waiting": waiting}));
+        }
         let active: Vec<(usize, [f64; 2])> = self
             .vehicles
             .iter()
             .enumerate()
-            .filter(|(_, v)| !v.lost && v.last_heard_ms.is_some())
+            .filter(|(_, v)| heard(v) && v.readiness.as_ref().is_some_and(|r| r.follows))
             .filter_map(|(i, v)| v.position_at(t).map(|q| (i, q)))
             .collect();
         if active.is_empty() {
-            self.decision(json!({"plan": j, "t": t, "skipped": "no vehicle with a position"}));
+            self.decision(json!({"plan": j, "t": t, "skipped": "no ready vehicle with a position"}));
             return;
         }
         let uavs: Vec<UavState> = active

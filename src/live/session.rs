@@ -262,9 +262,12 @@ impl Session {
             self.decision(json!({"rejoined": link, "wall_ms": now, "t": t}));
         }
         match &msg {
-            MavMessage::HEARTBEAT(h) => {
+            // The autopilot's heartbeat; a camera's or a companion computer's (other
+            // components of the same system) says nothing about flying.
+            MavMessage::HEARTBEAT(h) if comp == self.live.vehicles[link].component_id => {
                 self.vehicles[link].ardupilot =
                     Some(h.autopilot == MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA);
+                self.heartbeat(link, h);
             }
             MavMessage::SYSTEM_TIME(st) => self.system_time(link, (sys, comp), st),
             MavMessage::GLOBAL_POSITION_INT(_) | MavMessage::NAMED_VALUE_FLOAT(_) => {
@@ -282,6 +285,20 @@ impl Session {
                 self.upload_step(link, step);
             }
             _ => {}
+        }
+    }
+
+    /// Arming and mode: log each change (and count those after the first).
+    fn heartbeat(&mut self, link: usize, h: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) {
+        let r = super::modes::readiness(h, self.live.vehicles[link].command);
+        let old = self.vehicles[link].readiness.replace(r.clone());
+        if old.as_ref() != Some(&r) {
+            if old.is_some() {
+                self.counters.add("mode_changes", 1);
+            }
+            let (now, t) = (self.now_ms, self.clock_t);
+            self.decision(json!({"mode": {"uav": link, "armed": r.armed, "mode": r.mode,
+                "follows": r.follows}, "wall_ms": now, "t": t}));
         }
     }
 

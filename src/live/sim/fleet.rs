@@ -54,6 +54,9 @@ pub struct FlySimOptions {
     /// Readings from a second component (a companion computer) with a boot clock of
     /// its own.
     pub sensor_component: Option<SensorComponent>,
+    /// `(uav index from 0, t)`: that UAV sits disarmed on deck until t s, then arms in
+    /// the mode its `command` needs (`modes.rs`) and holds until a plan arrives.
+    pub arm_at: Vec<(usize, f64)>,
 }
 
 /// A sensor on its own MAVLink component (`fly-sim --sensor-component ID:S`).
@@ -365,12 +368,19 @@ impl FlySim {
                 }
             }
             if k % self.hb_every == 0 {
+                let (mut base_mode, custom_mode) = crate::live::modes::mode_for(
+                    self.autopilot,
+                    MavType::MAV_TYPE_QUADROTOR,
+                    self.live.vehicles[i].command,
+                );
+                if !self.disarmed(i, t) {
+                    base_mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+                }
                 out.push((autopilot, MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                    custom_mode: 0,
+                    custom_mode,
                     mavtype: MavType::MAV_TYPE_QUADROTOR,
                     autopilot: self.autopilot,
-                    base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
-                        | MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED,
+                    base_mode,
                     system_status: MavState::MAV_STATE_ACTIVE,
                     mavlink_version: 3,
                 })));
@@ -389,6 +399,11 @@ impl FlySim {
                 }
             }
         }
+    }
+
+    /// Whether UAV `i` is still disarmed on deck at `t` (`arm_at`).
+    fn disarmed(&self, i: usize, t: f64) -> bool {
+        self.opts.arm_at.iter().any(|&(j, ta)| j == i && t < ta)
     }
 
     /// Send one message from UAV `i`'s autopilot, or lose it to the `drop` fault.
@@ -432,7 +447,8 @@ impl FlySim {
                 };
                 let me = self.live.vehicles[i].system_id;
                 let r = self.rx[i].on_message(now_ms, (sys, comp), &msg);
-                if let Some(items) = r.mission {
+                let on_deck = self.disarmed(i, t);
+                if let Some(items) = r.mission.filter(|_| !on_deck) {
                     if self.uavs[i]
                         .start_mission(t, &items, self.opts.ardupilot_home, &self.frame)
                         .is_ok()
@@ -443,7 +459,7 @@ impl FlySim {
                 for m in r.send {
                     self.send(i, &m);
                 }
-                if let Some((p, v)) = guided_target(&msg, me, &self.frame) {
+                if let Some((p, v)) = guided_target(&msg, me, &self.frame).filter(|_| !on_deck) {
                     let _ = self.uavs[i].go_to(t, p, v);
                 }
             }
@@ -463,8 +479,12 @@ impl FlySim {
         self.rk
             .step(&self.model, [o0, om, o1], &mut self.c, &self.theta, dt);
         std::mem::swap(o0, o1);
-        for u in self.uavs.iter_mut() {
-            u.step(t, dt);
+        for i in 0..self.uavs.len() {
+            if self.disarmed(i, t) {
+                self.uavs[i].hold(t + dt);
+            } else {
+                self.uavs[i].step(t, dt);
+            }
         }
         self.k += 1;
         self.report.t_end = self.t();

@@ -55,6 +55,18 @@ impl SimVehicle {
         }
     }
 
+    /// On deck from `t` (disarmed, or just armed): at rest where it is, its reference
+    /// a point until a mission or a target moves it.
+    pub fn hold(&mut self, t: f64) {
+        self.state.r = [0.0; 2];
+        let q = self.state.q;
+        let wps = [Waypoint { t, q }, Waypoint { t: t + HOLD_LEG_S, q }];
+        if let Ok(s) = SplineReference::new(&wps, SplineStart::Velocity([0.0; 2])) {
+            self.reference = Arc::new(s);
+            self.waypoint_times.clear();
+        }
+    }
+
     /// One RK4 step `[t, t + dt]`.
     pub fn step(&mut self, t: f64, dt: f64) {
         let (next, _) = step_rk4(&self.params, &self.state, &*self.reference, t, dt);
