@@ -994,3 +994,27 @@ fn a_flapping_mode_is_counted_and_planned_only_when_it_follows() {
     assert_eq!(session.counters.get("mode_changes"), 9);
     assert_eq!(session.vehicles[0].readiness.as_ref().unwrap().mode, "RTL");
 }
+
+/// A fleet whose data ends exactly at `t_end`: when the link closes, the observer
+/// takes the last `assimilation_lag_s` it held back, reaches `t_end`, and
+/// `counters.json` says the run finished; the replay agrees.
+#[test]
+fn data_that_ends_at_t_end_finishes_the_run() {
+    let s = short("", "mission");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: SPEED,
+        t_stop: Some(s.process.t_end),
+        ..Default::default()
+    };
+    let (session, sim) = fly(&s, opts, &out);
+    assert!((sim.t_end - s.process.t_end).abs() < 1e-9, "fleet flew to {}", sim.t_end);
+    assert!(session.finished, "observer at {}", session.k_obs_t());
+    assert!((session.k_obs_t() - s.process.t_end).abs() < 1e-9);
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("live/counters.json")).unwrap())
+            .unwrap();
+    assert_eq!(c["finished"], true, "{c}");
+    assert_replays_bit_identically(&out, &dir.path().join("replay"));
+}

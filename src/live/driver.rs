@@ -229,8 +229,11 @@ impl LiveDriver {
         Ok(())
     }
 
-    /// Write the run directory a last time and hand back the session.
-    pub fn finish(self) -> Result<Session, String> {
+    /// End the run: an [`Event::End`] (the observer takes the nodes the assimilation
+    /// lag still held back), the run directory a last time, and the session.
+    pub fn finish(mut self) -> Result<Session, String> {
+        let wall_ms = self.session.now_ms;
+        self.event(Event::End { wall_ms })?;
         self.session.write_outputs(&self.out)?;
         Ok(self.session)
     }

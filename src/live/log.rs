@@ -26,6 +26,9 @@ pub enum Event {
     },
     /// Time passes (wall ms since the session started).
     Tick { wall_ms: u64 },
+    /// The link is closed (the run ends): nothing more can arrive late, so the
+    /// observer takes every node up to the last time heard.
+    End { wall_ms: u64 },
 }
 
 /// The planner's answer at one replan, recorded so that replay can reuse a

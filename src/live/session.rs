@@ -181,6 +181,10 @@ impl Session {
                 self.now_ms = self.now_ms.max(*wall_ms);
                 self.tick();
             }
+            Event::End { wall_ms } => {
+                self.now_ms = self.now_ms.max(*wall_ms);
+                return self.advance_with_lag(0.0);
+            }
             Event::Packet {
                 wall_ms,
                 link,
@@ -510,7 +514,11 @@ impl Session {
 
     /// Step the observer over every node the clock has passed.
     fn advance(&mut self) {
-        let lag = self.live.assimilation_lag_s;
+        self.advance_with_lag(self.live.assimilation_lag_s)
+    }
+
+    /// [`Self::advance`] with a node taken once the clock is `lag` s past it.
+    fn advance_with_lag(&mut self, lag: f64) {
         while !self.finished && (self.asm.k() + 1) as f64 * self.dt + lag <= self.clock_t + 1e-9 {
             let k = self.asm.k();
             let t = self.asm.t();
