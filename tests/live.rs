@@ -1018,3 +1018,69 @@ fn data_that_ends_at_t_end_finishes_the_run() {
     assert_eq!(c["finished"], true, "{c}");
     assert_replays_bit_identically(&out, &dir.path().join("replay"));
 }
+
+/// The paper scenario for 60 s with `n` UAVs (2 or 4), each on a connection of its
+/// own or all on one (one telemetry radio or router for the fleet).
+fn fleet_of(n: usize, shared: bool) -> Scenario {
+    let mut s = for_t_end(60.0, "");
+    let starts = [
+        ([25.0, 25.0], [13.0, 13.0]),
+        ([100.0, 100.0], [15.0, 15.0]),
+        ([450.0, 50.0], [-13.0, 13.0]),
+        ([50.0, 450.0], [13.0, -13.0]),
+    ];
+    let (u0, v0) = (s.uavs[0].clone(), s.live.as_ref().unwrap().vehicles[0].clone());
+    s.uavs = starts[..n]
+        .iter()
+        .map(|&(q0, r0)| {
+            let mut u = u0.clone();
+            (u.q0, u.r0) = (q0, r0);
+            u
+        })
+        .collect();
+    s.live.as_mut().unwrap().vehicles = (0..n)
+        .map(|i| {
+            let mut v = v0.clone();
+            v.system_id = i as u8 + 1;
+            let port = if shared { 14551 } else { 14551 + i };
+            v.connection = format!("udpin:127.0.0.1:{port}");
+            v
+        })
+        .collect();
+    Scenario::from_toml_str(&s.to_toml(), "fleet scenario").expect("valid fleet scenario")
+}
+
+/// Two and four vehicles on one connection, told apart by system id: the same
+/// estimate as with a connection each (the bound is 25 %; in lockstep the
+/// messages are the same, so it is the same run), every vehicle planned for, nobody
+/// refused.
+#[test]
+fn vehicles_sharing_one_connection_fly_as_with_one_each() {
+    for n in [2, 4] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut figures = Vec::new();
+        for shared in [false, true] {
+            let s = fleet_of(n, shared);
+            let out = dir.path().join(format!("shared_{shared}"));
+            let truth = dir.path().join(format!("truth_{shared}.csv"));
+            let opts = FlySimOptions {
+                speed: SPEED,
+                truth: Some(truth.clone()),
+                ..Default::default()
+            };
+            let (session, sim) = fly(&s, opts, &out);
+            assert!(session.finished, "{n} UAVs, shared {shared}: {:?}", session.counters);
+            assert_eq!(session.counters.get("unknown_system"), 0);
+            for (i, v) in session.vehicles.iter().enumerate() {
+                assert!(v.good.is_some(), "{n} UAVs, shared {shared}: UAV {i} has no plan");
+                assert!(sim.missions_accepted[i] >= 10, "{:?}", sim.missions_accepted);
+            }
+            let (it, ic, _) = error_integrals(&truth, &out, 2);
+            eprintln!("{n} UAVs, shared {shared}: ∫‖θ−θ̂‖ = {it:.4}, ∫‖c−ĉ‖ = {ic:.2}");
+            figures.push((it, ic));
+        }
+        let ((a, b), (c, d)) = (figures[0], figures[1]);
+        assert!((c - a).abs() <= 0.25 * a, "{n} UAVs: ∫‖θ−θ̂‖ {c} shared vs {a}");
+        assert!((d - b).abs() <= 0.25 * b, "{n} UAVs: ∫‖c−ĉ‖ {d} shared vs {b}");
+    }
+}

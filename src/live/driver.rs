@@ -1,4 +1,5 @@
-//! The I/O around a [`Session`]: one [`Transport`] per vehicle, a clock, the log and
+//! The I/O around a [`Session`]: a [`Transport`] per vehicle (several vehicles may
+//! share one), a clock, the log and
 //! the run directory. Each datagram becomes an [`Event::Packet`] (with the link's
 //! signing verdict), every `TICK_MS` an [`Event::Tick`]; each event is logged, then
 //! handed to the session, whose messages are sent and whose decisions are logged.
@@ -16,7 +17,7 @@ use super::link::{check, Link, Signing};
 use super::log::{to_hex, Event, Header, Line, LogWriter};
 use super::session::Session;
 use super::spec::{read_signing_key, Endpoint};
-use super::transport::{Transport, UdpTransport};
+use super::transport::{self, Transport};
 use crate::scenario::Scenario;
 
 /// Wall ms between ticks.
@@ -74,19 +75,31 @@ pub struct LiveDriver {
     last_packet_ms: u64,
 }
 
-/// One UDP transport per `[[live.vehicles]]` entry, from its `connection`.
-pub fn open_udp(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
+/// One transport per `[[live.vehicles]]` entry, in order: each distinct `connection`
+/// opened once, and shared (told apart by system id) by the vehicles that name it.
+pub fn open_links(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
     let live = s.live.as_ref().ok_or("the scenario has no [live] section")?;
-    live.vehicles
-        .iter()
-        .enumerate()
-        .map(|(i, v)| {
-            let ep = Endpoint::parse(&v.connection)?;
-            UdpTransport::open(ep)
-                .map(|t| Box::new(t) as Box<dyn Transport>)
-                .map_err(|e| format!("live.vehicles[{i}]: {}: {e}", v.connection))
-        })
-        .collect()
+    let mut links: Vec<Option<Box<dyn Transport>>> = live.vehicles.iter().map(|_| None).collect();
+    for (i, v) in live.vehicles.iter().enumerate() {
+        if links[i].is_some() {
+            continue;
+        }
+        let ep = Endpoint::parse(&v.connection)?;
+        let t = transport::open(ep)
+            .map_err(|e| format!("live.vehicles[{i}]: {}: {e}", v.connection))?;
+        let group: Vec<usize> = (i..live.vehicles.len())
+            .filter(|&j| live.vehicles[j].connection == v.connection)
+            .collect();
+        if group.len() == 1 {
+            links[i] = Some(t);
+        } else {
+            let ids: Vec<u8> = group.iter().map(|&j| live.vehicles[j].system_id).collect();
+            for (j, port) in group.into_iter().zip(transport::share(t, &ids)) {
+                links[j] = Some(port);
+            }
+        }
+    }
+    Ok(links.into_iter().flatten().collect())
 }
 
 impl LiveDriver {
@@ -262,7 +275,7 @@ pub fn unix_now_s() -> u64 {
         .unwrap_or(0)
 }
 
-/// Run a live session over the scenario's UDP connections until the observer reaches
+/// Run a live session over the scenario's connections until the observer reaches
 /// `process.t_end`, `stop` is set or the fleet has been silent for `idle_stop_s`.
 /// Returns the session (for its figures).
 pub fn run_live(
@@ -272,6 +285,6 @@ pub fn run_live(
     stop: &AtomicBool,
 ) -> Result<Session, String> {
     s.live.as_ref().ok_or("the scenario has no [live] section")?;
-    let links = open_udp(s)?;
+    let links = open_links(s)?;
     LiveDriver::new(s, out, opts, links, unix_now_s())?.run(stop)
 }

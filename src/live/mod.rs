@@ -4,8 +4,8 @@
 //! - `spec.rs`: the scenario's `[live]` section (per UAV: connection, system id,
 //!   sensor name, command mode, timeout, signing key).
 //! - `link.rs`: MAVLink 2 framing, CRC and signing (the `mavlink` crate, dialect
-//!   `ardupilotmega`) over a `transport.rs` link: a UDP socket per vehicle, or an
-//!   in-memory pipe.
+//!   `ardupilotmega`) over a `transport.rs` link: UDP, TCP (`tcp.rs`) or an in-memory
+//!   pipe, one per vehicle or shared by several (told apart by system id).
 //! - `clock.rs`: mission time from `time_boot_ms`, or from each component's
 //!   `SYSTEM_TIME` (`[live].clock`).
 //! - `modes.rs`: arming and flight modes from `HEARTBEAT`, per autopilot.
@@ -35,6 +35,7 @@ mod mission;
 pub mod modes;
 pub mod sim;
 mod spec;
+pub mod tcp;
 pub mod transport;
 
 pub use clock::{BootClocks, ClockEvent, ClockSource};
@@ -52,5 +53,5 @@ pub use session::Session;
 mod driver;
 mod replay;
 
-pub use driver::{open_udp, run_live, unix_now_s, LiveDriver, LiveOptions, Poll, GCS_COMPONENT, TICK_MS};
+pub use driver::{open_links, run_live, unix_now_s, LiveDriver, LiveOptions, Poll, GCS_COMPONENT, TICK_MS};
 pub use replay::{replay, ReplayReport};

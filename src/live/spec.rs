@@ -7,7 +7,7 @@
 //! assimilation_lag_s = 1.0   # s of vehicle time a reading may arrive late
 //! clock = "boot"             # or "system_time": t from SYSTEM_TIME and [geo].start_time
 //! [[live.vehicles]]
-//! connection = "udpin:127.0.0.1:14551"   # or "udpout:HOST:PORT"
+//! connection = "udpin:127.0.0.1:14551"   # or udpout:, tcpin:, tcpout:IP:PORT
 //! system_id = 1
 //! sensor = "OIL"            # NAMED_VALUE_FLOAT name, ≤ 10 bytes
 //! command = "mission"       # or "guided"
@@ -45,7 +45,10 @@ pub enum Autopilot {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleLink {
-    /// `udpin:ADDR:PORT` (bind and answer whoever spoke last) or `udpout:ADDR:PORT`.
+    /// `udpin:ADDR:PORT` (bind and answer whoever spoke last), `udpout:ADDR:PORT`,
+    /// `tcpin:ADDR:PORT` or `tcpout:ADDR:PORT`. Several vehicles may name the same
+    /// connection (one telemetry radio or router for the fleet): their packets are
+    /// told apart by system id.
     pub connection: String,
     /// The vehicle's MAVLink system id (1–255).
     pub system_id: u8,
@@ -130,30 +133,48 @@ fn five() -> u32 {
 /// A parsed connection string.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Endpoint {
-    /// Bind here; reply to the last sender.
+    /// `udpin:ADDR:PORT`: bind here; reply to the last sender.
     In(SocketAddr),
-    /// Bind an ephemeral port (on 127.0.0.1 for a loopback peer) and send here.
+    /// `udpout:ADDR:PORT`: bind an ephemeral port (on 127.0.0.1 for a loopback peer)
+    /// and send here.
     Out(SocketAddr),
+    /// `tcpin:ADDR:PORT`: listen here; reply to the client that spoke last.
+    TcpIn(SocketAddr),
+    /// `tcpout:ADDR:PORT`: connect here (ArduPilot SITL serves TCP 5760).
+    TcpOut(SocketAddr),
 }
 
 impl Endpoint {
     pub fn parse(s: &str) -> Result<Self, String> {
+        let forms = "udpin:ADDR:PORT, udpout:ADDR:PORT, tcpin:ADDR:PORT or tcpout:ADDR:PORT";
         let (kind, addr) = s
             .split_once(':')
-            .ok_or_else(|| format!("`{s}`: expected udpin:ADDR:PORT or udpout:ADDR:PORT"))?;
+            .ok_or_else(|| format!("`{s}`: expected {forms}"))?;
         let a: SocketAddr = addr
             .parse()
-            .map_err(|e| format!("`{s}`: `{addr}` is not ADDR:PORT ({e})"))?;
+            .map_err(|e| format!("`{s}`: `{addr}` is not ADDR:PORT, ADDR an IP address ({e})"))?;
         match kind {
             "udpin" => Ok(Endpoint::In(a)),
             "udpout" => Ok(Endpoint::Out(a)),
-            k => Err(format!("`{s}`: unknown transport `{k}` (udpin or udpout)")),
+            "tcpin" => Ok(Endpoint::TcpIn(a)),
+            "tcpout" => Ok(Endpoint::TcpOut(a)),
+            k => Err(format!("`{s}`: unknown transport `{k}` ({forms})")),
         }
     }
 
     pub fn addr(&self) -> SocketAddr {
         match self {
-            Endpoint::In(a) | Endpoint::Out(a) => *a,
+            Endpoint::In(a) | Endpoint::Out(a) | Endpoint::TcpIn(a) | Endpoint::TcpOut(a) => *a,
+        }
+    }
+
+    /// The other end's endpoint (fly-sim's, for a ground station at `self`): it sends
+    /// to a `udpin`, listens for a `tcpout`, connects to a `tcpin`.
+    pub fn mirror(&self) -> Endpoint {
+        match *self {
+            Endpoint::In(a) | Endpoint::Out(a) => Endpoint::Out(a),
+            Endpoint::TcpIn(a) => Endpoint::TcpOut(a),
+            Endpoint::TcpOut(a) => Endpoint::TcpIn(a),
         }
     }
 }

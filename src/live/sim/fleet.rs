@@ -21,7 +21,7 @@ use super::autopilot::{MissionReceiver, ReceiverFaults};
 use super::vehicle::SimVehicle;
 use crate::live::link::{check, decode, Link, Signing, Verdict};
 use crate::live::spec::Endpoint;
-use crate::live::transport::{Transport, UdpTransport};
+use crate::live::transport::{self, Transport};
 use crate::process::{integrate, ProcessStepper};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
@@ -140,9 +140,11 @@ fn boot_offsets(opts: &FlySimOptions, n: usize, t_stop: f64) -> Result<Vec<f64>,
     Ok(v)
 }
 
-/// One UDP transport per `[[live.vehicles]]`: an ephemeral port of ours that sends to
-/// the address of its `connection` (the ground station's end).
-pub fn open_udp(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
+/// One transport per `[[live.vehicles]]`, the other end of its `connection`: UDP from
+/// an ephemeral port of ours to the ground station's address (also when several
+/// vehicles name one connection: each is a radio of its own behind one router), a TCP
+/// client of a `tcpin`, a TCP server for a `tcpout` (one vehicle per port).
+pub fn open_links(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
     let live = s
         .live
         .as_ref()
@@ -152,8 +154,14 @@ pub fn open_udp(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
         .enumerate()
         .map(|(i, v)| {
             let ep = Endpoint::parse(&v.connection)?;
-            UdpTransport::open(Endpoint::Out(ep.addr()))
-                .map(|t| Box::new(t) as Box<dyn Transport>)
+            let shared = live.vehicles.iter().filter(|o| o.connection == v.connection).count() > 1;
+            if shared && matches!(ep, Endpoint::TcpOut(_)) {
+                return Err(format!(
+                    "live.vehicles[{i}]: {}: fly-sim serves one vehicle per TCP port; give each its own",
+                    v.connection
+                ));
+            }
+            transport::open(ep.mirror())
                 .map_err(|e| format!("live.vehicles[{i}]: {}: {e}", v.connection))
         })
         .collect()
@@ -527,13 +535,13 @@ impl FlySim {
     }
 }
 
-/// Run the simulated fleet over UDP until `t_stop` or until `stop` is set.
+/// Run the simulated fleet over the scenario's connections until `t_stop` or until `stop` is set.
 pub fn fly_sim(
     s: &Scenario,
     opts: &FlySimOptions,
     stop: &AtomicBool,
 ) -> Result<FlySimReport, String> {
-    FlySim::new(s, opts, open_udp(s)?)?.run(stop)
+    FlySim::new(s, opts, open_links(s)?)?.run(stop)
 }
 
 fn is_silent(opts: &FlySimOptions, i: usize, t: f64) -> bool {

@@ -12,13 +12,49 @@ use std::path::Path;
 
 use super::fleet::{FlySim, FlySimOptions, FlySimReport};
 use crate::live::driver::{LiveDriver, LiveOptions, Poll};
-use crate::live::transport::{mem_pair, Transport};
+use crate::live::transport::{mem_hub, mem_pair, share, Transport};
 use crate::live::Session;
 use crate::scenario::Scenario;
 
 /// Exchanges in one step beyond which `live` and the fleet are taken to be talking
 /// in a loop (a mission upload of `2 N_H + 1` items takes `2 N_H + 3` of them).
 const MAX_EXCHANGES: usize = 10_000;
+
+/// In-memory links for `[[live.vehicles]]`: the ground station's ends and the fleet's,
+/// in order. Vehicles that name the same `connection` share one hub (one radio for
+/// the fleet), told apart by system id as on a real shared link.
+fn mem_links(s: &Scenario) -> (Vec<Box<dyn Transport>>, Vec<Box<dyn Transport>>) {
+    let Some(live) = s.live.as_ref() else {
+        return (Vec::new(), Vec::new());
+    };
+    let v = &live.vehicles;
+    let mut ours: Vec<Option<Box<dyn Transport>>> = v.iter().map(|_| None).collect();
+    let mut theirs: Vec<Option<Box<dyn Transport>>> = v.iter().map(|_| None).collect();
+    for i in 0..v.len() {
+        if ours[i].is_some() {
+            continue;
+        }
+        let group: Vec<usize> = (i..v.len())
+            .filter(|&j| v[j].connection == v[i].connection)
+            .collect();
+        if group.len() == 1 {
+            let (a, b) = mem_pair();
+            ours[i] = Some(Box::new(a));
+            theirs[i] = Some(Box::new(b));
+        } else {
+            let (hub, ends) = mem_hub(group.len());
+            let ids: Vec<u8> = group.iter().map(|&j| v[j].system_id).collect();
+            for ((&j, port), end) in group.iter().zip(share(Box::new(hub), &ids)).zip(ends) {
+                ours[j] = Some(port);
+                theirs[j] = Some(Box::new(end));
+            }
+        }
+    }
+    (
+        ours.into_iter().flatten().collect(),
+        theirs.into_iter().flatten().collect(),
+    )
+}
 
 /// `live` and the simulated fleet, joined by in-memory links.
 pub struct Lockstep {
@@ -47,14 +83,7 @@ impl Lockstep {
         live_opts: &LiveOptions,
         out: &Path,
     ) -> Result<Self, String> {
-        let n = s.live.as_ref().map_or(0, |l| l.vehicles.len());
-        let (mut ours, mut theirs): (Vec<Box<dyn Transport>>, Vec<Box<dyn Transport>>) =
-            (Vec::new(), Vec::new());
-        for _ in 0..n {
-            let (a, b) = mem_pair();
-            ours.push(Box::new(a));
-            theirs.push(Box::new(b));
-        }
+        let (ours, theirs) = mem_links(s);
         let sim = FlySim::new(s, opts, theirs)?;
         let live = LiveDriver::new(s, out, live_opts, ours, 0)?;
         Ok(Self {

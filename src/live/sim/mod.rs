@@ -8,5 +8,5 @@ mod fleet;
 mod lockstep;
 pub mod vehicle;
 
-pub use fleet::{fly_sim, open_udp, FlySim, FlySimOptions, FlySimReport, SensorComponent};
+pub use fleet::{fly_sim, open_links, FlySim, FlySimOptions, FlySimReport, SensorComponent};
 pub use lockstep::{lockstep, Lockstep, StepReport};
