@@ -177,6 +177,9 @@ enum Command {
         /// ArduPilot conventions: home item at seq 0.
         #[arg(long)]
         ardupilot_home: bool,
+        /// Refuse every geofence upload, as an autopilot without fence support does.
+        #[arg(long)]
+        nack_fence: bool,
         /// `UAV:T1:T2`: UAV (1-based) is silent from T1 to T2 s of vehicle time; repeatable.
         #[arg(long = "silent")]
         silent: Vec<String>,
@@ -446,6 +449,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             ignore_first,
             legacy_request,
             ardupilot_home,
+            nack_fence,
             silent,
             seed,
             truth,
@@ -464,6 +468,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
                 truth,
                 signing_key.as_deref(),
             )?;
+            opts.faults.nack_fence = nack_fence;
             app::fly_sim_vehicle_flags(
                 &mut opts,
                 &boot_offset,

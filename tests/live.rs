@@ -1084,3 +1084,85 @@ fn vehicles_sharing_one_connection_fly_as_with_one_each() {
         assert!((d - b).abs() <= 0.25 * b, "{n} UAVs: ∫‖c−ĉ‖ {d} shared vs {b}");
     }
 }
+
+/// Every UAV position in `timeseries.csv`.
+fn positions(out: &Path) -> Vec<[f64; 2]> {
+    let ts = csv(&out.join("live/timeseries.csv"));
+    let h = &ts[0];
+    let xs: Vec<usize> = (0..h.len()).filter(|&j| h[j].starts_with("x_")).collect();
+    ts[1..]
+        .iter()
+        .flat_map(|r| {
+            xs.iter()
+                .filter_map(|&j| Some([r[j].parse().ok()?, r[j + 1].parse().ok()?]))
+                .collect::<Vec<[f64; 2]>>()
+        })
+        .collect()
+}
+
+/// The geofence reaches every vehicle, acknowledged, before its first plan, and no
+/// vehicle leaves it; the paper estimate is unchanged by it.
+#[test]
+fn the_geofence_is_accepted_before_the_first_mission_and_holds() {
+    let s = for_t_end(60.0, "fence_margin_m = 5.0\n");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: SPEED,
+        ..Default::default()
+    };
+    let (session, sim) = fly(&s, opts, &out);
+    assert!(session.finished);
+    assert_eq!(sim.fences_accepted, vec![1, 1]);
+    assert_eq!(session.counters.get("fences_accepted"), 2);
+    let d = log_decisions(&out);
+    for uav in 0..2 {
+        let fence = d
+            .iter()
+            .position(|v| v["fence"]["uav"] == uav && v["fence"]["result"]["outcome"] == "accepted")
+            .expect("a fence accepted");
+        let first_upload = d
+            .iter()
+            .position(|v| v["upload_start"]["uav"] == uav)
+            .expect("a mission upload");
+        assert!(fence < first_upload, "UAV {uav}: fence at {fence}, first mission at {first_upload}");
+    }
+    let poly = spillsense::live::fence::fence_polygon(&s.grid(), 5.0);
+    let ps = positions(&out);
+    assert!(ps.len() > 100);
+    for q in ps {
+        assert!(spillsense::live::fence::inside(&poly, q), "{q:?} outside the fence");
+    }
+}
+
+/// An autopilot that refuses the fence gets no plan (counted, logged, retried at each
+/// replan): nothing flies unfenced unless `[live].fence = false` says so.
+#[test]
+fn a_refused_fence_keeps_the_plans_on_the_ground() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = FlySimOptions {
+        speed: SPEED,
+        faults: spillsense::live::sim::autopilot::ReceiverFaults {
+            nack_fence: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let s = short("", "mission");
+    let out = dir.path().join("fenced");
+    let (session, sim) = fly(&s, opts.clone(), &out);
+    let c = &session.counters;
+    assert!(c.get("fences_failed") >= 6, "{c:?}");
+    assert_eq!(c.get("uploads_accepted"), 0);
+    assert_eq!(sim.missions_accepted, vec![0, 0]);
+    let refused = log_decisions(&out)
+        .iter()
+        .filter(|v| v["fence"]["result"]["outcome"] == "rejected")
+        .count();
+    assert!(refused >= 6, "{refused}");
+    // Without the fence, the same autopilots fly.
+    let s = short("fence = false\n", "mission");
+    let (session, sim) = fly(&s, opts, &dir.path().join("unfenced"));
+    assert_eq!(session.counters.get("fences_failed"), 0);
+    assert!(sim.missions_accepted.iter().all(|&m| m >= 5), "{:?}", sim.missions_accepted);
+}

@@ -62,6 +62,7 @@ pub fn fly_sim_options(
             legacy_request,
             nack_first,
             ignore_first,
+            nack_fence: false,
         },
         ardupilot_home,
         silent,

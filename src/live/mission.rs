@@ -69,11 +69,21 @@ impl Upload {
     /// (0, 1, …); the caller puts ArduPilot's home item first when it needs one.
     pub fn start(
         target: (u8, u8),
-        mut items: Vec<MISSION_ITEM_INT_DATA>,
+        items: Vec<MISSION_ITEM_INT_DATA>,
         t: UploadTimeouts,
         now_ms: u64,
     ) -> (Self, Step) {
-        let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        Self::start_typed(target, items, MavMissionType::MAV_MISSION_TYPE_MISSION, t, now_ms)
+    }
+
+    /// [`Self::start`] for another `mission_type` (a geofence: `FENCE`).
+    pub fn start_typed(
+        target: (u8, u8),
+        mut items: Vec<MISSION_ITEM_INT_DATA>,
+        mission_type: MavMissionType,
+        t: UploadTimeouts,
+        now_ms: u64,
+    ) -> (Self, Step) {
         for (i, it) in items.iter_mut().enumerate() {
             it.seq = i as u16;
             it.target_system = target.0;

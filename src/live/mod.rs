@@ -8,6 +8,7 @@
 //!   pipe, one per vehicle or shared by several (told apart by system id).
 //! - `clock.rs`: mission time from `time_boot_ms`, or from each component's
 //!   `SYSTEM_TIME` (`[live].clock`).
+//! - `fence.rs`: the geofence of the response area, uploaded before the first plan.
 //! - `modes.rs`: arming and flight modes from `HEARTBEAT`, per autopilot.
 //! - `mission.rs`: the upload protocol, ground-station side, sans-IO.
 //! - `registry.rs`: per UAV last heard, lost / rejoined, position history, readings,
@@ -28,6 +29,7 @@
 //! events to a new session. The one machine-dependent step, a planner solve cut short
 //! by its time budget, is recorded in the log and reused by replay (see `replan.rs`).
 mod clock;
+pub mod fence;
 mod link;
 pub mod log;
 #[allow(deprecated)] // legacy MISSION_REQUEST is answered on purpose
@@ -48,7 +50,7 @@ mod replan;
 #[allow(deprecated)] // legacy MISSION_REQUEST is answered on purpose
 mod session;
 
-pub use registry::{Counters, Fix, SentPlan, UploadKind, Vehicle};
+pub use registry::{Counters, FenceState, Fix, SentPlan, UploadKind, Vehicle};
 pub use session::Session;
 mod driver;
 mod replay;

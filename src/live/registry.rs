@@ -43,8 +43,23 @@ pub struct SentPlan {
     pub items: Vec<mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA>,
 }
 
+/// Where a vehicle's geofence stands (`fence.rs`).
+#[derive(Default)]
+pub enum FenceState {
+    /// Not on the vehicle: the next plan starts its upload.
+    #[default]
+    Needed,
+    /// Uploading; `pending` is the newest plan, sent once the fence is accepted.
+    Uploading {
+        up: Upload,
+        pending: Option<SentPlan>,
+    },
+    Accepted,
+}
+
 #[derive(Default)]
 pub struct Vehicle {
+    pub fence: FenceState,
     pub last_heard_ms: Option<u64>,
     pub lost: bool,
     /// `HEARTBEAT.autopilot == MAV_AUTOPILOT_ARDUPILOTMEGA`.

@@ -16,8 +16,9 @@ use mavlink::dialects::ardupilotmega::*;
 use serde_json::json;
 
 use super::log::{Line, PlanRecord};
-use super::mission::Upload;
-use super::registry::{SentPlan, UploadKind};
+use super::fence::{fence_items, fence_polygon};
+use super::mission::{Upload, UploadOutcome};
+use super::registry::{FenceState, SentPlan, UploadKind};
 use super::session::Session;
 use super::spec::{Autopilot, CommandMode};
 use crate::costmap::Area;
@@ -214,12 +215,76 @@ impl Session {
         for ((i, q), plan) in active.iter().zip(&outcome.plans) {
             self.out.plan_row(t, *i, status, &source, plan);
             let sent = self.sent_plan(j, t, *i, *q, plan);
-            match self.live.vehicles[*i].command {
-                CommandMode::Mission => self.start_upload(*i, UploadKind::Plan, sent),
-                CommandMode::Guided => self.guided(*i, sent),
-            }
+            self.deliver(*i, sent);
         }
         self.dirty = true;
+    }
+
+    /// Send a plan by the vehicle's command kind; first its geofence, when it has none
+    /// yet (the plan then waits for the fence's acceptance).
+    pub(super) fn deliver(&mut self, i: usize, sent: SentPlan) {
+        if self.live.fence {
+            match &mut self.vehicles[i].fence {
+                FenceState::Accepted => {}
+                FenceState::Uploading { pending, .. } => {
+                    *pending = Some(sent);
+                    return;
+                }
+                FenceState::Needed => return self.start_fence(i, sent),
+            }
+        }
+        match self.live.vehicles[i].command {
+            CommandMode::Mission => self.start_upload(i, UploadKind::Plan, sent),
+            CommandMode::Guided => self.guided(i, sent),
+        }
+    }
+
+    /// Start the upload of UAV `i`'s geofence, `pending` to follow it.
+    fn start_fence(&mut self, i: usize, pending: SentPlan) {
+        let poly = fence_polygon(&self.grid, self.live.fence_margin_m);
+        let items = fence_items(&poly, &self.frame);
+        let now = self.now_ms;
+        self.decision(json!({"fence_start": {"uav": i, "vertices": poly, "wall_ms": now}}));
+        let v = &self.live.vehicles[i];
+        let (up, step) = Upload::start_typed(
+            (v.system_id, v.component_id),
+            items,
+            MavMissionType::MAV_MISSION_TYPE_FENCE,
+            self.timeouts,
+            now,
+        );
+        self.vehicles[i].fence = FenceState::Uploading {
+            up,
+            pending: Some(pending),
+        };
+        self.fence_step(i, step);
+    }
+
+    /// What the fence upload of UAV `i` asks for; on its end, the pending plan or a
+    /// retry at the next replan.
+    pub(super) fn fence_step(&mut self, i: usize, step: super::mission::Step) {
+        for m in step.send {
+            self.send.push((i, m));
+        }
+        let Some(outcome) = step.done else { return };
+        let state = std::mem::take(&mut self.vehicles[i].fence);
+        let FenceState::Uploading { pending, .. } = state else {
+            self.vehicles[i].fence = state;
+            return;
+        };
+        let now = self.now_ms;
+        self.decision(json!({"fence": {"uav": i, "result": outcome, "wall_ms": now}}));
+        if outcome == UploadOutcome::Accepted {
+            self.counters.add("fences_accepted", 1);
+            self.vehicles[i].fence = FenceState::Accepted;
+            if let Some(p) = pending {
+                self.deliver(i, p);
+            }
+        } else {
+            // No plan flies without its fence: the next replan tries again.
+            self.counters.add("fences_failed", 1);
+            self.vehicles[i].fence = FenceState::Needed;
+        }
     }
 
     fn home_at_seq0(&self, i: usize) -> bool {

@@ -31,7 +31,7 @@ use super::link::{decode, name_of, Verdict};
 use super::log::{from_hex, Event, Line, PlanRecord};
 use super::mission::{UploadOutcome, UploadTimeouts};
 use super::outputs::Outputs;
-use super::registry::{Counters, Fix, UploadKind, Vehicle};
+use super::registry::{Counters, FenceState, Fix, UploadKind, Vehicle};
 use super::replan::{Oracle, OraclePlanner};
 use super::spec::LiveSpec;
 use crate::estimation::ObserverError;
@@ -213,6 +213,10 @@ impl Session {
                 self.counters.add("lost", 1);
                 self.decision(json!({"lost": i, "wall_ms": now, "t": t}));
             }
+            if let FenceState::Uploading { up, .. } = &mut self.vehicles[i].fence {
+                let step = up.on_tick(now);
+                self.fence_step(i, step);
+            }
             let step = match self.vehicles[i].upload.as_mut() {
                 Some((up, _, _)) => up.on_tick(now),
                 None => continue,
@@ -278,10 +282,15 @@ impl Session {
                 self.timed(link, (sys, comp), msg.clone())
             }
             MavMessage::MISSION_CURRENT(c) => self.vehicles[link].mission_seq = Some(c.seq),
+            // Each upload (the fence's, the plan's) takes what is of its mission type.
             MavMessage::MISSION_ACK(_)
             | MavMessage::MISSION_REQUEST_INT(_)
             | MavMessage::MISSION_REQUEST(_) => {
                 let now = self.now_ms;
+                if let FenceState::Uploading { up, .. } = &mut self.vehicles[link].fence {
+                    let step = up.on_message(now, (sys, comp), &msg);
+                    self.fence_step(link, step);
+                }
                 let step = match self.vehicles[link].upload.as_mut() {
                     Some((up, _, _)) => up.on_message(now, (sys, comp), &msg),
                     None => return,

@@ -6,6 +6,8 @@
 //! gcs_system_id = 255        # our MAVLink system id
 //! assimilation_lag_s = 1.0   # s of vehicle time a reading may arrive late
 //! clock = "boot"             # or "system_time": t from SYSTEM_TIME and [geo].start_time
+//! fence = true               # an inclusion geofence before the first plan
+//! fence_margin_m = 0.0       # m inside the domain's edge
 //! [[live.vehicles]]
 //! connection = "udpin:127.0.0.1:14551"   # or udpout:, tcpin:, tcpout:IP:PORT
 //! system_id = 1
@@ -108,9 +110,19 @@ pub struct LiveSpec {
     /// `clock.rs`).
     #[serde(default)]
     pub clock: super::clock::ClockSource,
+    /// Upload an inclusion geofence of the response area to every vehicle before its
+    /// first plan, and send no plan until the vehicle has accepted it (`fence.rs`).
+    #[serde(default = "yes")]
+    pub fence: bool,
+    /// How far inside the domain's edge the fence runs, m.
+    #[serde(default)]
+    pub fence_margin_m: f64,
     pub vehicles: Vec<VehicleLink>,
 }
 
+fn yes() -> bool {
+    true
+}
 fn gcs() -> u8 {
     255
 }
@@ -192,6 +204,12 @@ impl LiveSpec {
             return Err(format!(
                 "`live.assimilation_lag_s`: must be finite and ≥ 0, got {}",
                 self.assimilation_lag_s
+            ));
+        }
+        if !(self.fence_margin_m.is_finite() && self.fence_margin_m >= 0.0) {
+            return Err(format!(
+                "`live.fence_margin_m`: must be finite and ≥ 0 m, got {}",
+                self.fence_margin_m
             ));
         }
         for (i, v) in self.vehicles.iter().enumerate() {

@@ -2,8 +2,9 @@
 //! `MISSION_REQUEST_INT` (or legacy `MISSION_REQUEST`) for every item, re-requests an
 //! item after `item_ms` of silence, and acks the upload. The stored mission changes only
 //! when every item has arrived (ArduPilot writes items as they come; the session treats
-//! an upload as delivered only on an accepted ack either way). Fault switches: NACK or
-//! ignore the first upload.
+//! an upload as delivered only on an accepted ack either way). Missions and geofences
+//! (`mission_type = FENCE`) alike; other types are unsupported. Fault switches: NACK
+//! or ignore the first mission upload, refuse fences.
 use mavlink::dialects::ardupilotmega::{
     MavMessage, MavMissionResult, MavMissionType, MISSION_ACK_DATA, MISSION_ITEM_INT_DATA,
     MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
@@ -19,6 +20,9 @@ pub struct ReceiverFaults {
     /// Say nothing to the first upload: every `MISSION_COUNT` within
     /// [`IGNORE_WINDOW_MS`] of the first one (so the GCS's retries are ignored too).
     pub ignore_first: bool,
+    /// Refuse every geofence upload (`MAV_MISSION_UNSUPPORTED`), as an autopilot
+    /// without fence support does.
+    pub nack_fence: bool,
 }
 
 /// How long the `ignore_first` fault stays deaf after the first `MISSION_COUNT`, ms
@@ -31,10 +35,13 @@ pub struct RxStep {
     pub send: Vec<MavMessage>,
     /// A completed mission (all items, in `seq` order).
     pub mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+    /// A completed geofence upload (`mission_type = FENCE`).
+    pub fence: Option<Vec<MISSION_ITEM_INT_DATA>>,
 }
 
 struct Receiving {
     gcs: (u8, u8),
+    mission_type: MavMissionType,
     count: u16,
     items: Vec<MISSION_ITEM_INT_DATA>,
     last_ms: u64,
@@ -65,8 +72,7 @@ impl MissionReceiver {
         }
     }
 
-    fn request(&self, gcs: (u8, u8), seq: u16) -> MavMessage {
-        let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+    fn request(&self, gcs: (u8, u8), seq: u16, mission_type: MavMissionType) -> MavMessage {
         if self.faults.legacy_request {
             MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
                 seq,
@@ -84,79 +90,86 @@ impl MissionReceiver {
         }
     }
 
-    fn ack(gcs: (u8, u8), result: MavMissionResult) -> MavMessage {
+    fn ack(gcs: (u8, u8), result: MavMissionResult, mission_type: MavMissionType) -> MavMessage {
         MavMessage::MISSION_ACK(MISSION_ACK_DATA {
             target_system: gcs.0,
             target_component: gcs.1,
             mavtype: result,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            mission_type,
             opaque_id: 0,
         })
+    }
+
+    fn reply(msg: MavMessage) -> RxStep {
+        RxStep {
+            send: vec![msg],
+            ..Default::default()
+        }
     }
 
     /// A message from `from` (system, component).
     pub fn on_message(&mut self, now_ms: u64, from: (u8, u8), msg: &MavMessage) -> RxStep {
         match msg {
             MavMessage::MISSION_COUNT(c) if c.target_system == self.me.0 => {
-                if c.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
-                    return RxStep {
-                        send: vec![Self::ack(from, MavMissionResult::MAV_MISSION_UNSUPPORTED)],
-                        mission: None,
-                    };
+                use MavMissionType::{MAV_MISSION_TYPE_FENCE as FENCE, MAV_MISSION_TYPE_MISSION as MISSION};
+                let ty = c.mission_type;
+                if ty != MISSION && ty != FENCE {
+                    return Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_UNSUPPORTED, ty));
                 }
-                // A repeated COUNT of the upload under way restarts it.
-                self.uploads_seen += 1;
-                let first = *self.first_count_ms.get_or_insert(now_ms);
-                if self.faults.ignore_first && now_ms.saturating_sub(first) < IGNORE_WINDOW_MS {
-                    return RxStep::default();
+                if ty == FENCE && self.faults.nack_fence {
+                    return Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_UNSUPPORTED, ty));
                 }
-                if self.uploads_seen == 1 && self.faults.nack_first {
-                    return RxStep {
-                        send: vec![Self::ack(from, MavMissionResult::MAV_MISSION_ERROR)],
-                        mission: None,
-                    };
+                if ty == MISSION {
+                    // A repeated COUNT of the upload under way restarts it. The faults
+                    // are about missions.
+                    self.uploads_seen += 1;
+                    let first = *self.first_count_ms.get_or_insert(now_ms);
+                    if self.faults.ignore_first && now_ms.saturating_sub(first) < IGNORE_WINDOW_MS
+                    {
+                        return RxStep::default();
+                    }
+                    if self.uploads_seen == 1 && self.faults.nack_first {
+                        return Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_ERROR, ty));
+                    }
                 }
                 if c.count == 0 {
-                    return RxStep {
-                        send: vec![Self::ack(from, MavMissionResult::MAV_MISSION_ACCEPTED)],
-                        mission: Some(Vec::new()),
-                    };
+                    let mut r = Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, ty));
+                    if ty == FENCE {
+                        r.fence = Some(Vec::new());
+                    } else {
+                        r.mission = Some(Vec::new());
+                    }
+                    return r;
                 }
                 self.rx = Some(Receiving {
                     gcs: from,
+                    mission_type: ty,
                     count: c.count,
                     items: Vec::with_capacity(c.count as usize),
                     last_ms: now_ms,
                     retries: 0,
                 });
-                RxStep {
-                    send: vec![self.request(from, 0)],
-                    mission: None,
-                }
+                Self::reply(self.request(from, 0, ty))
             }
             MavMessage::MISSION_ITEM_INT(it) if it.target_system == self.me.0 => {
                 let Some(rx) = self.rx.as_mut() else {
                     return RxStep::default();
                 };
-                if it.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+                let ty = rx.mission_type;
+                if it.mission_type != ty {
                     let gcs = rx.gcs;
                     self.rx = None;
-                    return RxStep {
-                        send: vec![Self::ack(
-                            gcs,
-                            MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
-                        )],
-                        mission: None,
-                    };
+                    return Self::reply(Self::ack(
+                        gcs,
+                        MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                        ty,
+                    ));
                 }
                 let next = rx.items.len() as u16;
                 if it.seq != next {
                     // A duplicate or out-of-order item: ask again for the one we need.
                     let gcs = rx.gcs;
-                    return RxStep {
-                        send: vec![self.request(gcs, next)],
-                        mission: None,
-                    };
+                    return Self::reply(self.request(gcs, next, ty));
                 }
                 rx.items.push(it.clone());
                 rx.last_ms = now_ms;
@@ -165,15 +178,15 @@ impl MissionReceiver {
                 if rx.items.len() as u16 == rx.count {
                     let items = std::mem::take(&mut rx.items);
                     self.rx = None;
-                    RxStep {
-                        send: vec![Self::ack(gcs, MavMissionResult::MAV_MISSION_ACCEPTED)],
-                        mission: Some(items),
+                    let mut r = Self::reply(Self::ack(gcs, MavMissionResult::MAV_MISSION_ACCEPTED, ty));
+                    if ty == MavMissionType::MAV_MISSION_TYPE_FENCE {
+                        r.fence = Some(items);
+                    } else {
+                        r.mission = Some(items);
                     }
+                    r
                 } else {
-                    RxStep {
-                        send: vec![self.request(gcs, next + 1)],
-                        mission: None,
-                    }
+                    Self::reply(self.request(gcs, next + 1, ty))
                 }
             }
             _ => RxStep::default(),
@@ -194,10 +207,7 @@ impl MissionReceiver {
         }
         rx.retries += 1;
         rx.last_ms = now_ms;
-        let (gcs, next) = (rx.gcs, rx.items.len() as u16);
-        RxStep {
-            send: vec![self.request(gcs, next)],
-            mission: None,
-        }
+        let (gcs, next, ty) = (rx.gcs, rx.items.len() as u16, rx.mission_type);
+        Self::reply(self.request(gcs, next, ty))
     }
 }

@@ -77,6 +77,9 @@ pub struct FlySimReport {
     /// Per UAV: readings handed to the socket, and readings lost to the drop fault.
     pub readings_sent: Vec<usize>,
     pub readings_dropped: Vec<usize>,
+    /// Per UAV: geofences accepted, and steps it held at its fence.
+    pub fences_accepted: Vec<usize>,
+    pub fence_holds: Vec<usize>,
     pub t_end: f64,
 }
 
@@ -264,6 +267,8 @@ impl FlySim {
                 missions_accepted: vec![0; n_uavs],
                 readings_sent: vec![0; n_uavs],
                 readings_dropped: vec![0; n_uavs],
+                fences_accepted: vec![0; n_uavs],
+                fence_holds: vec![0; n_uavs],
                 ..Default::default()
             },
             truth,
@@ -464,6 +469,12 @@ impl FlySim {
                         self.report.missions_accepted[i] += 1;
                     }
                 }
+                if let Some(items) = r.fence {
+                    if let Some(poly) = crate::live::fence::polygon_of(&items, &self.frame) {
+                        self.uavs[i].fence = Some(poly);
+                        self.report.fences_accepted[i] += 1;
+                    }
+                }
                 for m in r.send {
                     self.send(i, &m);
                 }
@@ -496,6 +507,9 @@ impl FlySim {
         }
         self.k += 1;
         self.report.t_end = self.t();
+        for (h, u) in self.report.fence_holds.iter_mut().zip(&self.uavs) {
+            *h = u.fence_holds;
+        }
     }
 
     /// Write the truth file (when asked for) and hand back the report.

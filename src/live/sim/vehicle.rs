@@ -9,6 +9,7 @@ use std::sync::Arc;
 use mavlink::dialects::ardupilotmega::{MavCmd, MISSION_ITEM_INT_DATA};
 
 use crate::geo::LocalFrame;
+use crate::live::fence::inside;
 use crate::vehicle::{
     step_rk4, Reference, SplineReference, SplineStart, SwitchedReference, UavParams, UavState,
     Waypoint,
@@ -30,6 +31,10 @@ pub struct SimVehicle {
     pub waypoint_times: Vec<f64>,
     /// Missions accepted so far.
     pub missions: usize,
+    /// The inclusion geofence it holds (local m), once one was uploaded.
+    pub fence: Option<Vec<[f64; 2]>>,
+    /// Steps it stopped at the fence instead of crossing it.
+    pub fence_holds: usize,
 }
 
 impl SimVehicle {
@@ -52,6 +57,8 @@ impl SimVehicle {
             reference,
             waypoint_times: Vec::new(),
             missions: 0,
+            fence: None,
+            fence_holds: 0,
         }
     }
 
@@ -68,8 +75,18 @@ impl SimVehicle {
     }
 
     /// One RK4 step `[t, t + dt]`.
+    ///
+    /// With a fence, a step that would carry the vehicle from inside to outside is not
+    /// taken: it holds where it is (as an autopilot's fence action "hold" / "brake"),
+    /// until a plan takes it back in.
     pub fn step(&mut self, t: f64, dt: f64) {
         let (next, _) = step_rk4(&self.params, &self.state, &*self.reference, t, dt);
+        if let Some(poly) = &self.fence {
+            if inside(poly, self.state.q) && !inside(poly, next.q) {
+                self.fence_holds += 1;
+                return self.hold(t + dt);
+            }
+        }
         self.state = next;
     }
 
@@ -218,5 +235,33 @@ mod tests {
         let e = (v.state.q[0] - 100.0).hypot(v.state.q[1]);
         assert!(e < 5.0, "{e} m off at t = 10 s");
         assert_eq!(v.current_seq(10.0), 2);
+    }
+
+    /// A target outside the fence (a wrong plan, or a lost link's last command): the
+    /// vehicle without a fence flies out, the one with it stops at the fence and holds.
+    #[test]
+    fn a_fenced_vehicle_holds_at_the_fence() {
+        let fence = vec![[10.0, 10.0], [490.0, 10.0], [490.0, 490.0], [10.0, 490.0]];
+        let start = UavState {
+            q: [400.0, 250.0],
+            r: [10.0, 0.0],
+        };
+        let mut free = SimVehicle::new(UavParams::default(), start);
+        let mut fenced = SimVehicle::new(UavParams::default(), start);
+        fenced.fence = Some(fence.clone());
+        for v in [&mut free, &mut fenced] {
+            v.go_to(0.0, [700.0, 250.0], 10.0).unwrap();
+        }
+        let dt = 0.1;
+        for k in 0..600 {
+            free.step(k as f64 * dt, dt);
+            fenced.step(k as f64 * dt, dt);
+            assert!(inside(&fence, fenced.state.q), "left at step {k}: {:?}", fenced.state.q);
+        }
+        assert!(free.state.q[0] > 650.0, "without a fence it flew out: {:?}", free.state.q);
+        // It stopped within a step's travel (≤ 1.5 m at ≤ 15 m/s) of the fence.
+        assert!(fenced.state.q[0] > 488.0, "{:?}", fenced.state.q);
+        assert!(fenced.fence_holds > 0);
+        assert_eq!(fenced.state.r, [0.0, 0.0]);
     }
 }

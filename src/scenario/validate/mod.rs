@@ -188,6 +188,16 @@ impl Scenario {
         if let Some(l) = &self.live {
             l.validate(self.uavs.len())
                 .map_err(|e| FieldError::new("live", e))?;
+            let [lx, ly] = self.grid().extent();
+            if l.fence && 2.0 * l.fence_margin_m >= lx.min(ly) {
+                return Err(FieldError::new(
+                    "live.fence_margin_m",
+                    format!(
+                        "{} m on each side leaves no fence inside the {lx} × {ly} m domain",
+                        l.fence_margin_m
+                    ),
+                ));
+            }
             let start = self.geo.as_ref().and_then(|g| g.start_time.as_ref());
             if l.clock == crate::live::ClockSource::SystemTime && start.is_none() {
                 return Err(FieldError::new(
