@@ -1166,3 +1166,34 @@ fn a_refused_fence_keeps_the_plans_on_the_ground() {
     assert_eq!(session.counters.get("fences_failed"), 0);
     assert!(sim.missions_accepted.iter().all(|&m| m >= 5), "{:?}", sim.missions_accepted);
 }
+
+/// `export-mission` on a live run directory: the executed sequence per UAV and the
+/// paths, read from live's own `plans.csv` and time series, beside live's files.
+#[test]
+fn export_mission_works_on_a_live_run_directory() {
+    let s = short("", "mission");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let (session, _) = fly(&s, FlySimOptions { speed: SPEED, ..Default::default() }, &out);
+    assert!(session.finished);
+    let files = app::export_run_dir(&out).expect("export-mission on a live directory");
+    let names: Vec<String> = files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for f in ["uav1.plan", "uav2.plan", "uav1.waypoints", "paths.geojson"] {
+        assert!(names.iter().any(|n| n == f), "{f} not in {names:?}");
+    }
+    // live's own last delivered missions are untouched beside them.
+    assert!(out.join("live/uav1.last.plan").is_file());
+    let gj: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("live/paths.geojson")).unwrap())
+            .unwrap();
+    let planned = gj["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["properties"]["sequence"] == "executed")
+        .count();
+    assert_eq!(planned, 2, "one executed sequence per UAV");
+}

@@ -2,9 +2,11 @@
 //! for ground-control software.
 //!
 //! Input: `RUN_DIR/<strategy>/timeseries.csv` (columns `t`, …, `x_i, y_i`, … in grid
-//! metres) and `RUN_DIR/<strategy>/plans.csv` (`t,status,…,plans,note`, `plans` =
-//! `m:n m:n … | m:n …`, the areas of steps `1..N_H` per UAV), and the scenario (from
-//! `RUN_DIR/scenario.toml` in [`export_run_dir`]). The grid frame is the scenario's
+//! metres; a blank pair is no position then) and `RUN_DIR/<strategy>/plans.csv`
+//! (`run`'s `t,status,…,plans,note`, `plans` = `m:n m:n … | m:n …`, the areas of steps
+//! `1..N_H` per UAV; or `live`'s `t,uav,status,source,areas`, a row per UAV), and the
+//! scenario (from `RUN_DIR/scenario.toml` in [`export_run_dir`]). A `live` run
+//! directory exports from its `live/` folder. The grid frame is the scenario's
 //! `[geo]`: WGS84 azimuthal-equidistant about `origin`, x east and y north rotated by
 //! `rotation_deg` counter-clockwise ([`crate::geo::LocalFrame`]).
 //!
@@ -42,7 +44,7 @@ pub struct RunRecord {
     /// Flown path per UAV, from `timeseries.csv`.
     pub flown: Vec<Vec<Timed>>,
     /// Per replan: its time and the planned areas (1-based `(m, n)`) per UAV.
-    pub plans: Vec<(f64, Vec<Vec<(usize, usize)>>)>,
+    pub plans: Vec<(f64, PlanAreas)>,
 }
 
 fn bad(path: &Path, line: usize, reason: impl std::fmt::Display) -> AppError {
@@ -83,45 +85,90 @@ pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, AppError> {
         };
         let t = num(0)?;
         for (i, &(cx, cy)) in cols.iter().enumerate() {
+            // Blank: no position known then (`live` before a UAV's first fix).
+            let blank = |c: usize| rec.get(c).is_none_or(|v| v.is_empty());
+            if blank(cx) && blank(cy) {
+                continue;
+            }
             flown[i].push((t, [num(cx)?, num(cy)?]));
         }
     }
-    if flown[0].is_empty() {
-        return Err(AppError::Invalid(format!("{}: no rows", path.display())));
+    if flown.iter().all(|f| f.is_empty()) {
+        return Err(AppError::Invalid(format!("{}: no positions", path.display())));
     }
     Ok(flown)
 }
 
-/// Read `plans.csv`: per row its time and the areas per UAV (empty for a failed plan).
-pub fn read_plans(path: &Path) -> Result<Vec<(f64, Vec<Vec<(usize, usize)>>)>, AppError> {
+/// Planned areas per UAV at one replan (1-based `(m, n)`; empty: no plan for it).
+pub type PlanAreas = Vec<Vec<(usize, usize)>>;
+
+/// `m:n m:n …` as areas; `err` names the cell.
+fn parse_areas(
+    text: &str,
+    err: impl Fn(String) -> AppError,
+) -> Result<Vec<(usize, usize)>, AppError> {
+    text.split_whitespace()
+        .map(|a| {
+            a.split_once(':')
+                .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
+                .ok_or_else(|| err(format!("`{a}` is not an area m:n")))
+        })
+        .collect()
+}
+
+/// Read `plans.csv`: per replan its time and the areas per UAV (empty for a failed
+/// plan). Two layouts: `run`'s (`t,status,cost_seconds,plan_seconds,plans,note`, one
+/// row per replan, `plans` = `m:n … | m:n …`) and `live`'s (`t,uav,status,source,areas`,
+/// one row per replan and UAV, UAV 1-based), grouped by time.
+pub fn read_plans(path: &Path) -> Result<Vec<(f64, PlanAreas)>, AppError> {
     let table = read_table(path, true).map_err(invalid)?;
-    let (Some(ct), Some(cp)) = (table.column(&["t"]), table.column(&["plans"])) else {
+    let time = |rec: &csv::StringRecord, line: u64, ct: usize| {
+        let ts = rec.get(ct).unwrap_or("");
+        ts.parse::<f64>()
+            .ok()
+            .filter(|t| t.is_finite())
+            .ok_or_else(|| invalid(table.error(line, Some(ct), format!("`{ts}` is not a time"))))
+    };
+    let ct = table.column(&["t"]);
+    if let (Some(ct), Some(cu), Some(ca)) = (ct, table.column(&["uav"]), table.column(&["areas"])) {
+        let mut out: Vec<(f64, PlanAreas)> = Vec::new();
+        for (line, rec) in &table.rows {
+            let t = time(rec, *line, ct)?;
+            let us = rec.get(cu).unwrap_or("");
+            let uav: usize = us.parse().ok().filter(|u| *u >= 1).ok_or_else(|| {
+                invalid(table.error(*line, Some(cu), format!("`{us}` is not a UAV number (1, 2, …)")))
+            })?;
+            let areas = parse_areas(rec.get(ca).unwrap_or(""), |why| {
+                invalid(table.error(*line, Some(ca), why))
+            })?;
+            if out.last().is_none_or(|r| r.0 != t) {
+                out.push((t, Vec::new()));
+            }
+            let row = &mut out.last_mut().expect("pushed above").1;
+            if row.len() < uav {
+                row.resize(uav, Vec::new());
+            }
+            row[uav - 1] = areas;
+        }
+        return Ok(out);
+    }
+    let (Some(ct), Some(cp)) = (ct, table.column(&["plans"])) else {
         return Err(bad(
             path,
             1,
-            "expected t,status,cost_seconds,plan_seconds,plans,note",
+            "expected t,status,cost_seconds,plan_seconds,plans,note (run) or t,uav,status,source,areas (live)",
         ));
     };
     let mut out = Vec::new();
     for (line, rec) in &table.rows {
-        let err = |c: usize, why: String| invalid(table.error(*line, Some(c), why));
-        let ts = rec.get(ct).unwrap_or("");
-        let t: f64 = ts
-            .parse()
-            .map_err(|_| err(ct, format!("`{ts}` is not a time")))?;
+        let t = time(rec, *line, ct)?;
         let plans = rec.get(cp).unwrap_or("");
         let mut per_uav = Vec::new();
         if !plans.is_empty() {
             for uav in plans.split('|') {
-                let areas = uav
-                    .split_whitespace()
-                    .map(|a| {
-                        a.split_once(':')
-                            .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
-                            .ok_or_else(|| err(cp, format!("`{a}` is not an area m:n")))
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
-                per_uav.push(areas);
+                per_uav.push(parse_areas(uav, |why| {
+                    invalid(table.error(*line, Some(cp), why))
+                })?);
             }
         }
         out.push((t, per_uav));
@@ -139,6 +186,14 @@ impl RunRecord {
         } else {
             Vec::new()
         };
+        // A plan may leave a UAV out (live: lost or waiting then); it may not name
+        // more UAVs than the time series has.
+        let mut plans = plans;
+        for (_, p) in plans.iter_mut() {
+            if !p.is_empty() && p.len() < flown.len() {
+                p.resize(flown.len(), Vec::new());
+            }
+        }
         if let Some((t, p)) = plans
             .iter()
             .find(|(_, p)| !p.is_empty() && p.len() != flown.len())

@@ -3,7 +3,8 @@
 //! `plans.csv` (every plan), `uploads.csv` (every upload and its outcome),
 //! `estimate.csv` (`ĉ` every `strategies.record_dt`), `estimate.nc` and `tracks.nc`
 //! (CF-1.8: `ĉ` and its standard error `sqrt(diag P₃)` every `D_t`, with
-//! `geo.start_time`), per UAV `uav<i>.plan` (the last delivered mission, QGC) and
+//! `geo.start_time`), per UAV `uav<i>.last.plan` (the last delivered mission, QGC;
+//! `export-mission` writes the executed sequence as `uav<i>.plan`, as for `run`) and
 //! `counters.json` (refused input by kind, uploads, lost/rejoined), `fields.json` (the
 //! map's fields, [`crate::app::FieldsDoc`], without truth); `DIR/scenario.toml`.
 //! Every file is written atomically (temporary name, then rename), so a reader such as
@@ -236,7 +237,7 @@ impl Session {
         for (i, v) in self.vehicles.iter().enumerate() {
             if let Some(g) = v.good.as_ref().filter(|g| !g.waypoints.is_empty()) {
                 let home = v.fixes.front().map_or(g.waypoints[0].1, |f| f.q);
-                let p = sub.join(format!("uav{}.plan", i + 1));
+                let p = sub.join(format!("uav{}.last.plan", i + 1));
                 write_qgc_plan(
                     &p,
                     &UavMission {

@@ -283,10 +283,29 @@ fn fill_unknown(p: &mut [[f64; 2]]) {
 fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
     let table = read_table(path, true).map_err(|e| e.to_string())?;
     let col = |n: &str| table.headers.iter().position(|h| h == n);
-    if let (Some(cu), Some(ca)) = (col("uav"), col("areas")) {
-        return read_live_plan_rows(&table, path, cu, ca);
-    }
     let areas = read_plans(path).map_err(|e| e.to_string())?;
+    if let (Some(_), Some(_), Some(ct)) = (col("uav"), col("areas"), col("t")) {
+        // `live`'s layout, a row per plan and UAV: the status of each time's first row.
+        let mut status: Vec<String> = Vec::new();
+        let mut last: Option<&str> = None;
+        for (_, rec) in &table.rows {
+            let t = rec.get(ct).unwrap_or("");
+            if last != Some(t) {
+                status.push(col("status").and_then(|c| rec.get(c)).unwrap_or("").to_string());
+                last = Some(t);
+            }
+        }
+        return Ok(areas
+            .into_iter()
+            .zip(status)
+            .map(|((t, areas), status)| PlanRow {
+                t,
+                status,
+                areas,
+                ..PlanRow::default()
+            })
+            .collect());
+    }
     let (cs, cc, cp) = (col("status"), col("cost_seconds"), col("plan_seconds"));
     Ok(table
         .rows
@@ -308,57 +327,6 @@ fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
         .collect())
 }
 
-/// `live`'s `plans.csv`: one row per plan and UAV (`t,uav,status,source,areas`, UAV
-/// 1-based, areas `m:n` separated by spaces), grouped into one [`PlanRow`] per time.
-fn read_live_plan_rows(
-    table: &crate::io::csv_table::Table,
-    path: &Path,
-    cu: usize,
-    ca: usize,
-) -> Result<Vec<PlanRow>, String> {
-    let ct = table
-        .headers
-        .iter()
-        .position(|h| h == "t")
-        .ok_or_else(|| format!("{}: no column `t`", path.display()))?;
-    let cs = table.headers.iter().position(|h| h == "status");
-    let mut out: Vec<PlanRow> = Vec::new();
-    for (line, rec) in &table.rows {
-        let err = |c: usize, why: String| table.error(*line, Some(c), why).to_string();
-        let field = |c: usize| rec.get(c).unwrap_or("");
-        let t: f64 = field(ct)
-            .parse()
-            .ok()
-            .filter(|t: &f64| t.is_finite())
-            .ok_or_else(|| err(ct, format!("`{}` is not a time", field(ct))))?;
-        let uav: usize = field(cu)
-            .parse()
-            .ok()
-            .filter(|u| *u >= 1)
-            .ok_or_else(|| err(cu, format!("`{}` is not a UAV number (1, 2, …)", field(cu))))?;
-        let areas = field(ca)
-            .split_whitespace()
-            .map(|a| {
-                a.split_once(':')
-                    .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
-                    .ok_or_else(|| err(ca, format!("`{a}` is not an area m:n")))
-            })
-            .collect::<Result<Vec<(usize, usize)>, String>>()?;
-        if out.last().is_none_or(|r| r.t != t) {
-            out.push(PlanRow {
-                t,
-                status: cs.map(|c| field(c).to_string()).unwrap_or_default(),
-                ..PlanRow::default()
-            });
-        }
-        let row = out.last_mut().expect("pushed above");
-        if row.areas.len() < uav {
-            row.areas.resize(uav, Vec::new());
-        }
-        row.areas[uav - 1] = areas;
-    }
-    Ok(out)
-}
 
 #[cfg(test)]
 mod tests {
