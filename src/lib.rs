@@ -36,6 +36,7 @@ pub mod live;
 pub mod planning;
 pub mod process;
 pub mod report;
+pub mod rundir;
 pub mod scenario;
 pub mod sensing;
 #[cfg(feature = "serve")]

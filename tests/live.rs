@@ -454,7 +454,9 @@ fn signing_refuses_unsigned_and_wrongly_signed_packets() {
     assert!(driver.poll(5).unwrap().received);
     // What came back is our heartbeat, signed with the same key.
     let mut buf = [0u8; 300];
-    let n = theirs.recv(&mut buf).expect("the ground station's heartbeat");
+    let n = theirs
+        .recv(&mut buf)
+        .expect("the ground station's heartbeat");
     let (verdict, _) = spillsense::live::check(&buf[..n], Some(&Signing::new(key, 9)));
     assert_eq!(verdict, spillsense::live::Verdict::Ok);
     let (sys, _, m) = spillsense::live::decode(&buf[..n]).unwrap();
@@ -746,7 +748,10 @@ fn udp_links_fly_a_short_mission_on_the_wall_clock() {
         let fleet = sc.spawn(|| sim.run(&stop));
         let session = live.join().expect("live thread").expect("live run");
         stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        (session, fleet.join().expect("fleet thread").expect("fly-sim"))
+        (
+            session,
+            fleet.join().expect("fleet thread").expect("fly-sim"),
+        )
     });
     assert!(session.finished, "{:?}", session.counters);
     for (i, v) in session.vehicles.iter().enumerate() {
@@ -777,7 +782,10 @@ fn clocks_learnt(out: &Path) -> BTreeMap<(u64, u64), f64> {
         .filter_map(|d| d.get("clock"))
         .map(|c| {
             (
-                (c["system"].as_u64().unwrap(), c["component"].as_u64().unwrap()),
+                (
+                    c["system"].as_u64().unwrap(),
+                    c["component"].as_u64().unwrap(),
+                ),
                 c["boot_t"].as_f64().unwrap(),
             )
         })
@@ -817,7 +825,10 @@ fn boot_clocks_far_from_mission_time_under_system_time() {
     let (session, _) = fly(&s, clocked, &out);
     assert!(session.finished, "{:?}", session.counters);
     let c = &session.counters;
-    eprintln!("booted at 0: {:?}\nbooted 600/3600 s before: {c:?}", b.counters);
+    eprintln!(
+        "booted at 0: {:?}\nbooted 600/3600 s before: {c:?}",
+        b.counters
+    );
     // Every component's boot, in mission time, within 20 ms of the truth (fly-sim's
     // SYSTEM_TIME is exact to the µs, so 20 ms is the bound, not jitter).
     let learnt = clocks_learnt(&out);
@@ -830,7 +841,10 @@ fn boot_clocks_far_from_mission_time_under_system_time() {
     assert_eq!(learnt.len(), want.len(), "{learnt:?}");
     for (id, boot_t) in want {
         let got = learnt[&id];
-        assert!((got - boot_t).abs() <= 0.020, "{id:?}: boot at {got} s, truly {boot_t} s");
+        assert!(
+            (got - boot_t).abs() <= 0.020,
+            "{id:?}: boot at {got} s, truly {boot_t} s"
+        );
     }
     assert_eq!(c.get("clock_unknown"), 0);
     assert_eq!(c.get("clock_jump"), 0);
@@ -886,13 +900,19 @@ fn clock_bad_input_is_counted_and_never_assimilated_at_a_wrong_time() {
     });
     feed(&mut session, &gpi);
     assert_eq!(session.counters.get("held_for_clock"), 1);
-    assert!(session.vehicles[0].fixes.is_empty(), "not placed before its clock");
+    assert!(
+        session.vehicles[0].fixes.is_empty(),
+        "not placed before its clock"
+    );
     feed(&mut session, &st(0.0, 0.0)); // no GPS time yet
     for t in [1.0, 2.0, 3.0] {
         feed(&mut session, &st(t, start + t));
     }
     assert_eq!(session.counters.get("clocks_known"), 1);
-    let fix = session.vehicles[0].fixes.back().expect("the held fix, taken");
+    let fix = session.vehicles[0]
+        .fixes
+        .back()
+        .expect("the held fix, taken");
     assert!((fix.t - 0.5).abs() < 1e-6, "held fix at t = {}", fix.t);
     // A forged SYSTEM_TIME an hour off: refused, and the clock does not move.
     feed(&mut session, &st(4.0, start + 4.0 + 3600.0));
@@ -927,18 +947,30 @@ fn a_disarmed_uav_waits_and_joins_within_one_replan_of_arming() {
     let d_t = s.costmap.dt_plan;
     for (t, uavs) in &plans {
         if *t < 60.0 {
-            assert_eq!(uavs, &serde_json::json!([0]), "t = {t}: planned for a disarmed UAV");
+            assert_eq!(
+                uavs,
+                &serde_json::json!([0]),
+                "t = {t}: planned for a disarmed UAV"
+            );
         } else if *t >= 60.0 + d_t {
-            assert_eq!(uavs, &serde_json::json!([0, 1]), "t = {t}: UAV 2 armed at 60 s");
+            assert_eq!(
+                uavs,
+                &serde_json::json!([0, 1]),
+                "t = {t}: UAV 2 armed at 60 s"
+            );
         }
     }
-    assert!(plans.iter().any(|(t, u)| *t <= 60.0 + d_t && *u == serde_json::json!([0, 1])));
+    assert!(plans
+        .iter()
+        .any(|(t, u)| *t <= 60.0 + d_t && *u == serde_json::json!([0, 1])));
     // Each replan before the arming counted UAV 2 as waiting; the mode changes were
     // logged (disarmed AUTO → armed AUTO).
     let waits = d.iter().filter(|v| v.get("waiting").is_some()).count();
     assert!(waits >= 11, "{waits} replans with a waiting UAV");
     let modes: Vec<&serde_json::Value> = d.iter().filter_map(|v| v.get("mode")).collect();
-    assert!(modes.iter().any(|m| m["uav"] == 1 && m["armed"] == false && m["mode"] == "AUTO.MISSION"));
+    assert!(modes
+        .iter()
+        .any(|m| m["uav"] == 1 && m["armed"] == false && m["mode"] == "AUTO.MISSION"));
     assert!(modes.iter().any(|m| m["uav"] == 1 && m["follows"] == true));
     // It flew once armed: missions accepted after 60 s only.
     assert!(sim.missions_accepted[1] >= 4, "{:?}", sim.missions_accepted);
@@ -1009,7 +1041,11 @@ fn data_that_ends_at_t_end_finishes_the_run() {
         ..Default::default()
     };
     let (session, sim) = fly(&s, opts, &out);
-    assert!((sim.t_end - s.process.t_end).abs() < 1e-9, "fleet flew to {}", sim.t_end);
+    assert!(
+        (sim.t_end - s.process.t_end).abs() < 1e-9,
+        "fleet flew to {}",
+        sim.t_end
+    );
     assert!(session.finished, "observer at {}", session.k_obs_t());
     assert!((session.k_obs_t() - s.process.t_end).abs() < 1e-9);
     let c: serde_json::Value =
@@ -1029,7 +1065,10 @@ fn fleet_of(n: usize, shared: bool) -> Scenario {
         ([450.0, 50.0], [-13.0, 13.0]),
         ([50.0, 450.0], [13.0, -13.0]),
     ];
-    let (u0, v0) = (s.uavs[0].clone(), s.live.as_ref().unwrap().vehicles[0].clone());
+    let (u0, v0) = (
+        s.uavs[0].clone(),
+        s.live.as_ref().unwrap().vehicles[0].clone(),
+    );
     s.uavs = starts[..n]
         .iter()
         .map(|&(q0, r0)| {
@@ -1069,19 +1108,36 @@ fn vehicles_sharing_one_connection_fly_as_with_one_each() {
                 ..Default::default()
             };
             let (session, sim) = fly(&s, opts, &out);
-            assert!(session.finished, "{n} UAVs, shared {shared}: {:?}", session.counters);
+            assert!(
+                session.finished,
+                "{n} UAVs, shared {shared}: {:?}",
+                session.counters
+            );
             assert_eq!(session.counters.get("unknown_system"), 0);
             for (i, v) in session.vehicles.iter().enumerate() {
-                assert!(v.good.is_some(), "{n} UAVs, shared {shared}: UAV {i} has no plan");
-                assert!(sim.missions_accepted[i] >= 10, "{:?}", sim.missions_accepted);
+                assert!(
+                    v.good.is_some(),
+                    "{n} UAVs, shared {shared}: UAV {i} has no plan"
+                );
+                assert!(
+                    sim.missions_accepted[i] >= 10,
+                    "{:?}",
+                    sim.missions_accepted
+                );
             }
             let (it, ic, _) = error_integrals(&truth, &out, 2);
             eprintln!("{n} UAVs, shared {shared}: ∫‖θ−θ̂‖ = {it:.4}, ∫‖c−ĉ‖ = {ic:.2}");
             figures.push((it, ic));
         }
         let ((a, b), (c, d)) = (figures[0], figures[1]);
-        assert!((c - a).abs() <= 0.25 * a, "{n} UAVs: ∫‖θ−θ̂‖ {c} shared vs {a}");
-        assert!((d - b).abs() <= 0.25 * b, "{n} UAVs: ∫‖c−ĉ‖ {d} shared vs {b}");
+        assert!(
+            (c - a).abs() <= 0.25 * a,
+            "{n} UAVs: ∫‖θ−θ̂‖ {c} shared vs {a}"
+        );
+        assert!(
+            (d - b).abs() <= 0.25 * b,
+            "{n} UAVs: ∫‖c−ĉ‖ {d} shared vs {b}"
+        );
     }
 }
 
@@ -1125,13 +1181,19 @@ fn the_geofence_is_accepted_before_the_first_mission_and_holds() {
             .iter()
             .position(|v| v["upload_start"]["uav"] == uav)
             .expect("a mission upload");
-        assert!(fence < first_upload, "UAV {uav}: fence at {fence}, first mission at {first_upload}");
+        assert!(
+            fence < first_upload,
+            "UAV {uav}: fence at {fence}, first mission at {first_upload}"
+        );
     }
     let poly = spillsense::live::fence::fence_polygon(&s.grid(), 5.0);
     let ps = positions(&out);
     assert!(ps.len() > 100);
     for q in ps {
-        assert!(spillsense::live::fence::inside(&poly, q), "{q:?} outside the fence");
+        assert!(
+            spillsense::live::fence::inside(&poly, q),
+            "{q:?} outside the fence"
+        );
     }
 }
 
@@ -1164,7 +1226,11 @@ fn a_refused_fence_keeps_the_plans_on_the_ground() {
     let s = short("fence = false\n", "mission");
     let (session, sim) = fly(&s, opts, &dir.path().join("unfenced"));
     assert_eq!(session.counters.get("fences_failed"), 0);
-    assert!(sim.missions_accepted.iter().all(|&m| m >= 5), "{:?}", sim.missions_accepted);
+    assert!(
+        sim.missions_accepted.iter().all(|&m| m >= 5),
+        "{:?}",
+        sim.missions_accepted
+    );
 }
 
 /// `export-mission` on a live run directory: the executed sequence per UAV and the
@@ -1174,7 +1240,14 @@ fn export_mission_works_on_a_live_run_directory() {
     let s = short("", "mission");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let (session, _) = fly(&s, FlySimOptions { speed: SPEED, ..Default::default() }, &out);
+    let (session, _) = fly(
+        &s,
+        FlySimOptions {
+            speed: SPEED,
+            ..Default::default()
+        },
+        &out,
+    );
     assert!(session.finished);
     let files = app::export_run_dir(&out).expect("export-mission on a live directory");
     let names: Vec<String> = files

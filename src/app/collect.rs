@@ -29,7 +29,7 @@ pub struct Collector {
     /// With a geographic frame the time series also carries `lat_i, lon_i` per UAV.
     pub frame: Option<crate::geo::LocalFrame>,
     /// What `fields.json` holds (field snapshots every `D_t`, θ̂'s σ, source positions).
-    pub fields: super::fields::FieldLog,
+    pub fields: crate::rundir::FieldLog,
 }
 
 impl Collector {
@@ -37,7 +37,7 @@ impl Collector {
     pub fn for_scenario(s: &crate::scenario::Scenario) -> Self {
         Self {
             frame: s.geo.as_ref().map(|g| g.frame()),
-            fields: super::fields::FieldLog::for_scenario(s),
+            fields: crate::rundir::FieldLog::for_scenario(s),
             ..Self::default()
         }
     }

@@ -168,7 +168,7 @@ pub fn write_outputs(
             write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
             files.push(p);
         }
-        // The map's snapshots (`spillsense serve`): see `app::fields`.
+        // The map's snapshots (`spillsense serve`): see `rundir::fields`.
         let p = dir.join("fields.json");
         let text = serde_json::to_string(&r.collected.fields.doc)
             .map_err(|e| AppError::Output(e.to_string()))?;

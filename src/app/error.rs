@@ -18,6 +18,15 @@ pub enum AppError {
     Invalid(String),
 }
 
+impl From<crate::rundir::RunDirError> for AppError {
+    fn from(e: crate::rundir::RunDirError) -> Self {
+        match e {
+            crate::rundir::RunDirError::Invalid(m) => AppError::Invalid(m),
+            crate::rundir::RunDirError::Output(m) => AppError::Output(m),
+        }
+    }
+}
+
 impl AppError {
     pub(crate) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> AppError + '_ {
         move |source| AppError::Io {

@@ -6,7 +6,6 @@ mod compare;
 mod error;
 mod estimates;
 mod export;
-mod fields;
 mod geo_example;
 mod large_area;
 mod live;
@@ -20,6 +19,9 @@ mod sweep_stats;
 mod sweep_summary;
 mod sweep_variant;
 
+pub use crate::rundir::{
+    AreasDoc, FieldFrame, FieldLog, FieldsDoc, GeoDoc, GridDoc, StepSeries, Units, FIELDS_FORMAT,
+};
 pub use bench::{bench_compare, bench_sweep, scaled_scenario, BenchRow, Spread};
 pub use collect::Collector;
 pub use compare::{
@@ -31,9 +33,6 @@ pub use estimates::{
     run_geo, run_geo_report, write_estimates, write_estimates_created, EstimateRecorder,
 };
 pub use export::{export_mission, export_run_dir, read_flown, read_plans, RunRecord};
-pub use fields::{
-    AreasDoc, FieldFrame, FieldLog, FieldsDoc, GeoDoc, GridDoc, StepSeries, Units, FIELDS_FORMAT,
-};
 pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
     GEO_EXAMPLE_TOML,
@@ -42,7 +41,9 @@ pub use large_area::{
     generate_large_area, large_area_ais, EddyTideFlow, LARGE_AREA_MMSI, LARGE_AREA_ORIGIN,
     LARGE_AREA_SHIPS, LARGE_AREA_START, LARGE_AREA_TOML,
 };
-pub use live::{fly_sim_options, fly_sim_vehicle_flags, live, median_worst, replay, session_report};
+pub use live::{
+    fly_sim_options, fly_sim_vehicle_flags, live, median_worst, replay, session_report,
+};
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
 pub use sweep_csv::runs_csv;

@@ -150,7 +150,8 @@ impl BootClocks {
                     e.refused.push(b);
                     let n = e.refused.len();
                     if n >= MIN_SAMPLES && spread(&e.refused[n - MIN_SAMPLES..]) <= AGREE_S {
-                        let new: VecDeque<f64> = e.refused[n - MIN_SAMPLES..].iter().copied().collect();
+                        let new: VecDeque<f64> =
+                            e.refused[n - MIN_SAMPLES..].iter().copied().collect();
                         let to = median(&new);
                         e.samples = new;
                         e.boot_unix_s = Some(to);
@@ -222,7 +223,10 @@ mod tests {
             assert_eq!(c.observe(id, u, b), ClockEvent::Learning, "sample {k}");
         }
         let (u, b) = st(-600.0, -1.0);
-        assert!(matches!(c.observe(id, u, b), ClockEvent::Known { samples: 3, .. }));
+        assert!(matches!(
+            c.observe(id, u, b),
+            ClockEvent::Known { samples: 3, .. }
+        ));
         // time_boot_ms = 600 000 is mission t = 0; µs stamps: exact to 1e-6 s.
         let t = c.mission_t(id, 600_000).unwrap();
         assert!(t.abs() < 1e-6, "{t}");

@@ -78,7 +78,10 @@ pub struct LiveDriver {
 /// One transport per `[[live.vehicles]]` entry, in order: each distinct `connection`
 /// opened once, and shared (told apart by system id) by the vehicles that name it.
 pub fn open_links(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
-    let live = s.live.as_ref().ok_or("the scenario has no [live] section")?;
+    let live = s
+        .live
+        .as_ref()
+        .ok_or("the scenario has no [live] section")?;
     let mut links: Vec<Option<Box<dyn Transport>>> = live.vehicles.iter().map(|_| None).collect();
     for (i, v) in live.vehicles.iter().enumerate() {
         if links[i].is_some() {
@@ -284,7 +287,9 @@ pub fn run_live(
     opts: &LiveOptions,
     stop: &AtomicBool,
 ) -> Result<Session, String> {
-    s.live.as_ref().ok_or("the scenario has no [live] section")?;
+    s.live
+        .as_ref()
+        .ok_or("the scenario has no [live] section")?;
     let links = open_links(s)?;
     LiveDriver::new(s, out, opts, links, unix_now_s())?.run(stop)
 }

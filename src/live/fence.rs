@@ -71,14 +71,21 @@ mod tests {
 
     #[test]
     fn the_fence_round_trips_through_its_items() {
-        let grid = Grid { nx: 9, ny: 9, h: 50.0 };
+        let grid = Grid {
+            nx: 9,
+            ny: 9,
+            h: 50.0,
+        };
         let frame = LocalFrame::new(63.4305, 10.3951, 0.0);
         let poly = fence_polygon(&grid, 10.0);
         assert_eq!(poly[2], [490.0, 490.0]);
         let back = polygon_of(&fence_items(&poly, &frame), &frame).unwrap();
         for (a, b) in poly.iter().zip(&back) {
             // 1e-7 degrees of latitude is 1.1 cm.
-            assert!((a[0] - b[0]).abs() < 0.02 && (a[1] - b[1]).abs() < 0.02, "{a:?} {b:?}");
+            assert!(
+                (a[0] - b[0]).abs() < 0.02 && (a[1] - b[1]).abs() < 0.02,
+                "{a:?} {b:?}"
+            );
         }
         assert!(inside(&back, [250.0, 250.0]));
         assert!(inside(&back, [11.0, 489.0]));

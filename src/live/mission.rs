@@ -73,7 +73,13 @@ impl Upload {
         t: UploadTimeouts,
         now_ms: u64,
     ) -> (Self, Step) {
-        Self::start_typed(target, items, MavMissionType::MAV_MISSION_TYPE_MISSION, t, now_ms)
+        Self::start_typed(
+            target,
+            items,
+            MavMissionType::MAV_MISSION_TYPE_MISSION,
+            t,
+            now_ms,
+        )
     }
 
     /// [`Self::start`] for another `mission_type` (a geofence: `FENCE`).

@@ -55,5 +55,7 @@ pub use session::Session;
 mod driver;
 mod replay;
 
-pub use driver::{open_links, run_live, unix_now_s, LiveDriver, LiveOptions, Poll, GCS_COMPONENT, TICK_MS};
+pub use driver::{
+    open_links, run_live, unix_now_s, LiveDriver, LiveOptions, Poll, GCS_COMPONENT, TICK_MS,
+};
 pub use replay::{replay, ReplayReport};

@@ -13,7 +13,7 @@
 //! The others are *waiting*: their readings are still assimilated, and they are
 //! planned for at the first replan after they qualify. `live` never arms a vehicle or
 //! changes its mode; that stays the operator's, as in QGroundControl.
-use mavlink::dialects::ardupilotmega::{HEARTBEAT_DATA, MavAutopilot, MavModeFlag, MavType};
+use mavlink::dialects::ardupilotmega::{MavAutopilot, MavModeFlag, MavType, HEARTBEAT_DATA};
 
 use super::spec::CommandMode;
 
@@ -47,20 +47,19 @@ fn ardupilot_copter(t: MavType) -> bool {
 /// The name of a custom mode.
 pub fn mode_name(autopilot: MavAutopilot, mavtype: MavType, custom_mode: u32) -> String {
     let n = match autopilot {
-        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA if ardupilot_copter(mavtype) => {
-            match custom_mode {
-                0 => Some("STABILIZE"),
-                2 => Some("ALT_HOLD"),
-                3 => Some("AUTO"),
-                4 => Some("GUIDED"),
-                5 => Some("LOITER"),
-                6 => Some("RTL"),
-                9 => Some("LAND"),
-                16 => Some("POSHOLD"),
-                17 => Some("BRAKE"),
-                _ => None,
-            }
-        }
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA if ardupilot_copter(mavtype) => match custom_mode
+        {
+            0 => Some("STABILIZE"),
+            2 => Some("ALT_HOLD"),
+            3 => Some("AUTO"),
+            4 => Some("GUIDED"),
+            5 => Some("LOITER"),
+            6 => Some("RTL"),
+            9 => Some("LAND"),
+            16 => Some("POSHOLD"),
+            17 => Some("BRAKE"),
+            _ => None,
+        },
         MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => match custom_mode {
             0 => Some("MANUAL"),
             4 => Some("HOLD"),
@@ -95,18 +94,19 @@ pub fn mode_name(autopilot: MavAutopilot, mavtype: MavType, custom_mode: u32) ->
 
 /// Whether `h` says the vehicle follows commands of kind `command` (see the table).
 pub fn readiness(h: &HEARTBEAT_DATA, command: CommandMode) -> Readiness {
-    let armed = h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+    let armed = h
+        .base_mode
+        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
     let mode = mode_name(h.autopilot, h.mavtype, h.custom_mode);
     let right_mode = match (h.autopilot, command) {
-        (MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA | MavAutopilot::MAV_AUTOPILOT_PX4, c) => {
-            match c {
-                CommandMode::Mission => mode == "AUTO" || mode == "AUTO.MISSION",
-                CommandMode::Guided => {
-                    mode == "GUIDED" || mode == "OFFBOARD" || mode == "AUTO.LOITER"
-                }
-            }
-        }
-        (_, CommandMode::Mission) => h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED),
+        (MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA | MavAutopilot::MAV_AUTOPILOT_PX4, c) => match c
+        {
+            CommandMode::Mission => mode == "AUTO" || mode == "AUTO.MISSION",
+            CommandMode::Guided => mode == "GUIDED" || mode == "OFFBOARD" || mode == "AUTO.LOITER",
+        },
+        (_, CommandMode::Mission) => h
+            .base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED),
         (_, CommandMode::Guided) => h
             .base_mode
             .contains(MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED),
@@ -120,7 +120,11 @@ pub fn readiness(h: &HEARTBEAT_DATA, command: CommandMode) -> Readiness {
 
 /// The `(base_mode flags, custom_mode)` of a vehicle that follows `command` (what an
 /// operator would set; fly-sim's heartbeat).
-pub fn mode_for(autopilot: MavAutopilot, mavtype: MavType, command: CommandMode) -> (MavModeFlag, u32) {
+pub fn mode_for(
+    autopilot: MavAutopilot,
+    mavtype: MavType,
+    command: CommandMode,
+) -> (MavModeFlag, u32) {
     let flags = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         | match command {
             CommandMode::Mission => MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED,
@@ -128,10 +132,18 @@ pub fn mode_for(autopilot: MavAutopilot, mavtype: MavType, command: CommandMode)
         };
     let custom = match (autopilot, command) {
         (MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA, CommandMode::Mission) => {
-            if ardupilot_copter(mavtype) { 3 } else { 10 }
+            if ardupilot_copter(mavtype) {
+                3
+            } else {
+                10
+            }
         }
         (MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA, CommandMode::Guided) => {
-            if ardupilot_copter(mavtype) { 4 } else { 15 }
+            if ardupilot_copter(mavtype) {
+                4
+            } else {
+                15
+            }
         }
         (MavAutopilot::MAV_AUTOPILOT_PX4, CommandMode::Mission) => (4 << 16) | (4 << 24),
         (MavAutopilot::MAV_AUTOPILOT_PX4, CommandMode::Guided) => (4 << 16) | (3 << 24),
@@ -144,7 +156,12 @@ pub fn mode_for(autopilot: MavAutopilot, mavtype: MavType, command: CommandMode)
 mod tests {
     use super::*;
 
-    fn hb(autopilot: MavAutopilot, mavtype: MavType, armed: bool, custom_mode: u32) -> HEARTBEAT_DATA {
+    fn hb(
+        autopilot: MavAutopilot,
+        mavtype: MavType,
+        armed: bool,
+        custom_mode: u32,
+    ) -> HEARTBEAT_DATA {
         let mut base_mode = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
         if armed {
             base_mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
@@ -210,7 +227,10 @@ mod tests {
                         CommandMode::Mission => CommandMode::Guided,
                         CommandMode::Guided => CommandMode::Mission,
                     };
-                    assert!(!readiness(&h, other).follows, "{ap:?} {t:?} {c:?} vs {other:?}");
+                    assert!(
+                        !readiness(&h, other).follows,
+                        "{ap:?} {t:?} {c:?} vs {other:?}"
+                    );
                 }
             }
         }

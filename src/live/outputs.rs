@@ -6,7 +6,7 @@
 //! `geo.start_time`), per UAV `uav<i>.last.plan` (the last delivered mission, QGC;
 //! `export-mission` writes the executed sequence as `uav<i>.plan`, as for `run`) and
 //! `counters.json` (refused input by kind, uploads, lost/rejoined), `fields.json` (the
-//! map's fields, [`crate::app::FieldsDoc`], without truth); `DIR/scenario.toml`.
+//! map's fields, [`crate::rundir::FieldsDoc`], without truth); `DIR/scenario.toml`.
 //! Every file is written atomically (temporary name, then rename), so a reader such as
 //! `spillsense serve` never sees half a file. Nothing in them depends on the wall clock
 //! except through logged event times, so `replay` writes the same bytes.
@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 use super::mission::UploadOutcome;
 use super::registry::UploadKind;
 use super::session::Session;
-use crate::app::{EstimateRecorder, FieldFrame, FieldLog, FieldsDoc};
 use crate::costmap::Area;
 use crate::io::mission::{write_qgc_plan, UavMission};
 use crate::report::write_atomic;
+use crate::rundir::{EstimateRecorder, FieldFrame, FieldLog, FieldsDoc};
 use crate::scenario::Scenario;
 
 /// The outputs in memory.
@@ -224,7 +224,7 @@ impl Session {
             && cfg!(feature = "netcdf")
             && !self.out.estimates.times.is_empty()
         {
-            let f = crate::app::write_estimates_created(
+            let f = crate::rundir::write_estimates_created(
                 &sub,
                 &self.s,
                 &self.out.estimates,

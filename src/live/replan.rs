@@ -15,8 +15,8 @@ use std::time::Duration;
 use mavlink::dialects::ardupilotmega::*;
 use serde_json::json;
 
-use super::log::{Line, PlanRecord};
 use super::fence::{fence_items, fence_polygon};
+use super::log::{Line, PlanRecord};
 use super::mission::{Upload, UploadOutcome};
 use super::registry::{FenceState, SentPlan, UploadKind};
 use super::session::Session;
@@ -166,7 +166,9 @@ impl Session {
             .filter_map(|(i, v)| v.position_at(t).map(|q| (i, q)))
             .collect();
         if active.is_empty() {
-            self.decision(json!({"plan": j, "t": t, "skipped": "no ready vehicle with a position"}));
+            self.decision(
+                json!({"plan": j, "t": t, "skipped": "no ready vehicle with a position"}),
+            );
             return;
         }
         let uavs: Vec<UavState> = active

@@ -310,8 +310,10 @@ impl Session {
                 self.counters.add("mode_changes", 1);
             }
             let (now, t) = (self.now_ms, self.clock_t);
-            self.decision(json!({"mode": {"uav": link, "armed": r.armed, "mode": r.mode,
-                "follows": r.follows}, "wall_ms": now, "t": t}));
+            self.decision(
+                json!({"mode": {"uav": link, "armed": r.armed, "mode": r.mode,
+                "follows": r.follows}, "wall_ms": now, "t": t}),
+            );
         }
     }
 
@@ -328,13 +330,19 @@ impl Session {
         }
         match self.clocks.observe(id, st.time_unix_usec, st.time_boot_ms) {
             ClockEvent::Learning | ClockEvent::Tracking => {}
-            ClockEvent::Known { boot_unix_s, samples } => {
+            ClockEvent::Known {
+                boot_unix_s,
+                samples,
+            } => {
                 let boot_t = self.clocks.boot_t(id);
                 self.counters.add("clocks_known", 1);
-                self.decision(json!({"clock": {"link": link, "system": id.0, "component": id.1,
-                    "boot_unix_s": boot_unix_s, "boot_t": boot_t, "samples": samples}}));
-                let (mine, rest): (Vec<_>, Vec<_>) =
-                    std::mem::take(&mut self.held).into_iter().partition(|h| h.1 == id);
+                self.decision(
+                    json!({"clock": {"link": link, "system": id.0, "component": id.1,
+                    "boot_unix_s": boot_unix_s, "boot_t": boot_t, "samples": samples}}),
+                );
+                let (mine, rest): (Vec<_>, Vec<_>) = std::mem::take(&mut self.held)
+                    .into_iter()
+                    .partition(|h| h.1 == id);
                 self.held = rest;
                 for (l, id, m) in mine {
                     self.timed(l, id, m);

@@ -231,11 +231,9 @@ impl Transport for MemHub {
 
     fn send_to(&mut self, bytes: &[u8], peer: Peer) -> bool {
         let Peer::Index(j) = peer else { return false };
-        self.pipes.get(j).is_some_and(|p| {
-            p.1.lock()
-                .map(|mut q| q.push_back(bytes.to_vec()))
-                .is_ok()
-        })
+        self.pipes
+            .get(j)
+            .is_some_and(|p| p.1.lock().map(|mut q| q.push_back(bytes.to_vec())).is_ok())
     }
 }
 
@@ -372,7 +370,10 @@ mod tests {
     fn udp_in_answers_whoever_spoke_last() {
         let mut gcs = UdpTransport::open(Endpoint::In(([127, 0, 0, 1], 0).into())).unwrap();
         let addr = gcs.local_addr().unwrap();
-        assert!(!gcs.send(b"nobody yet"), "udpin has no peer before a packet");
+        assert!(
+            !gcs.send(b"nobody yet"),
+            "udpin has no peer before a packet"
+        );
         let mut uav = UdpTransport::open(Endpoint::Out(addr)).unwrap();
         assert!(uav.send(b"hello"));
         let mut buf = [0u8; 16];

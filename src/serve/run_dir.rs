@@ -2,15 +2,15 @@
 //! strategy) or any process that writes the same files atomically.
 //!
 //! Per strategy folder: `timeseries.csv` (required), `fields.json`
-//! ([`crate::app::FieldsDoc`], required for the map) and `plans.csv` (optional). A
+//! ([`crate::rundir::FieldsDoc`], required for the map) and `plans.csv` (optional). A
 //! folder that holds `timeseries.csv` itself is served as one strategy. Every file
 //! is canonicalised and must lie inside the canonical run directory: a symlink that
 //! leaves it is an error, never followed. Nothing here takes a path from a request.
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
-use crate::app::{read_plans, FieldsDoc};
 use crate::io::csv_table::read_table;
+use crate::rundir::{read_plans, FieldsDoc};
 
 /// The files of a strategy folder, by name.
 pub const TIMESERIES: &str = "timeseries.csv";
@@ -291,7 +291,12 @@ fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
         for (_, rec) in &table.rows {
             let t = rec.get(ct).unwrap_or("");
             if last != Some(t) {
-                status.push(col("status").and_then(|c| rec.get(c)).unwrap_or("").to_string());
+                status.push(
+                    col("status")
+                        .and_then(|c| rec.get(c))
+                        .unwrap_or("")
+                        .to_string(),
+                );
                 last = Some(t);
             }
         }
@@ -326,7 +331,6 @@ fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
         })
         .collect())
 }
-
 
 #[cfg(test)]
 mod tests {

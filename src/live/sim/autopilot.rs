@@ -111,29 +111,43 @@ impl MissionReceiver {
     pub fn on_message(&mut self, now_ms: u64, from: (u8, u8), msg: &MavMessage) -> RxStep {
         match msg {
             MavMessage::MISSION_COUNT(c) if c.target_system == self.me.0 => {
-                use MavMissionType::{MAV_MISSION_TYPE_FENCE as FENCE, MAV_MISSION_TYPE_MISSION as MISSION};
+                use MavMissionType::{
+                    MAV_MISSION_TYPE_FENCE as FENCE, MAV_MISSION_TYPE_MISSION as MISSION,
+                };
                 let ty = c.mission_type;
                 if ty != MISSION && ty != FENCE {
-                    return Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_UNSUPPORTED, ty));
+                    return Self::reply(Self::ack(
+                        from,
+                        MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                        ty,
+                    ));
                 }
                 if ty == FENCE && self.faults.nack_fence {
-                    return Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_UNSUPPORTED, ty));
+                    return Self::reply(Self::ack(
+                        from,
+                        MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                        ty,
+                    ));
                 }
                 if ty == MISSION {
                     // A repeated COUNT of the upload under way restarts it. The faults
                     // are about missions.
                     self.uploads_seen += 1;
                     let first = *self.first_count_ms.get_or_insert(now_ms);
-                    if self.faults.ignore_first && now_ms.saturating_sub(first) < IGNORE_WINDOW_MS
-                    {
+                    if self.faults.ignore_first && now_ms.saturating_sub(first) < IGNORE_WINDOW_MS {
                         return RxStep::default();
                     }
                     if self.uploads_seen == 1 && self.faults.nack_first {
-                        return Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_ERROR, ty));
+                        return Self::reply(Self::ack(
+                            from,
+                            MavMissionResult::MAV_MISSION_ERROR,
+                            ty,
+                        ));
                     }
                 }
                 if c.count == 0 {
-                    let mut r = Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, ty));
+                    let mut r =
+                        Self::reply(Self::ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, ty));
                     if ty == FENCE {
                         r.fence = Some(Vec::new());
                     } else {
@@ -178,7 +192,8 @@ impl MissionReceiver {
                 if rx.items.len() as u16 == rx.count {
                     let items = std::mem::take(&mut rx.items);
                     self.rx = None;
-                    let mut r = Self::reply(Self::ack(gcs, MavMissionResult::MAV_MISSION_ACCEPTED, ty));
+                    let mut r =
+                        Self::reply(Self::ack(gcs, MavMissionResult::MAV_MISSION_ACCEPTED, ty));
                     if ty == MavMissionType::MAV_MISSION_TYPE_FENCE {
                         r.fence = Some(items);
                     } else {

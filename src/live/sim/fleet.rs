@@ -129,7 +129,11 @@ fn boot_offsets(opts: &FlySimOptions, n: usize, t_stop: f64) -> Result<Vec<f64>,
         0 => vec![0.0; n],
         1 => vec![opts.boot_offset_s[0]; n],
         m if m == n => opts.boot_offset_s.clone(),
-        m => return Err(format!("--boot-offset: {m} values for {n} UAVs (give one, or one per UAV)")),
+        m => {
+            return Err(format!(
+                "--boot-offset: {m} values for {n} UAVs (give one, or one per UAV)"
+            ))
+        }
     };
     let sensor = opts.sensor_component.map(|c| c.boot_offset_s);
     let max_s = u32::MAX as f64 / 1000.0 - t_stop;
@@ -389,18 +393,24 @@ impl FlySim {
                 if !self.disarmed(i, t) {
                     base_mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
                 }
-                out.push((autopilot, MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                    custom_mode,
-                    mavtype: MavType::MAV_TYPE_QUADROTOR,
-                    autopilot: self.autopilot,
-                    base_mode,
-                    system_status: MavState::MAV_STATE_ACTIVE,
-                    mavlink_version: 3,
-                })));
-                out.push((autopilot, MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-                    seq: (u.current_seq(t) + usize::from(self.opts.ardupilot_home)) as u16,
-                    ..Default::default()
-                })));
+                out.push((
+                    autopilot,
+                    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                        custom_mode,
+                        mavtype: MavType::MAV_TYPE_QUADROTOR,
+                        autopilot: self.autopilot,
+                        base_mode,
+                        system_status: MavState::MAV_STATE_ACTIVE,
+                        mavlink_version: 3,
+                    }),
+                ));
+                out.push((
+                    autopilot,
+                    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+                        seq: (u.current_seq(t) + usize::from(self.opts.ardupilot_home)) as u16,
+                        ..Default::default()
+                    }),
+                ));
             }
             for (comp, m) in out {
                 let reading = matches!(m, MavMessage::NAMED_VALUE_FLOAT(_));

@@ -67,7 +67,13 @@ impl SimVehicle {
     pub fn hold(&mut self, t: f64) {
         self.state.r = [0.0; 2];
         let q = self.state.q;
-        let wps = [Waypoint { t, q }, Waypoint { t: t + HOLD_LEG_S, q }];
+        let wps = [
+            Waypoint { t, q },
+            Waypoint {
+                t: t + HOLD_LEG_S,
+                q,
+            },
+        ];
         if let Ok(s) = SplineReference::new(&wps, SplineStart::Velocity([0.0; 2])) {
             self.reference = Arc::new(s);
             self.waypoint_times.clear();
@@ -256,9 +262,17 @@ mod tests {
         for k in 0..600 {
             free.step(k as f64 * dt, dt);
             fenced.step(k as f64 * dt, dt);
-            assert!(inside(&fence, fenced.state.q), "left at step {k}: {:?}", fenced.state.q);
+            assert!(
+                inside(&fence, fenced.state.q),
+                "left at step {k}: {:?}",
+                fenced.state.q
+            );
         }
-        assert!(free.state.q[0] > 650.0, "without a fence it flew out: {:?}", free.state.q);
+        assert!(
+            free.state.q[0] > 650.0,
+            "without a fence it flew out: {:?}",
+            free.state.q
+        );
         // It stopped within a step's travel (≤ 1.5 m at ≤ 15 m/s) of the fence.
         assert!(fenced.state.q[0] > 488.0, "{:?}", fenced.state.q);
         assert!(fenced.fence_holds > 0);

@@ -1,0 +1,28 @@
+//! The run directory: the files `run`, `compare`, `live` and `replay` write and
+//! `serve`, `export-mission` and the sweeps read, in one place below every writer and
+//! reader (so `live` and `serve` need nothing from `app`).
+//!
+//! - `fields.rs`: `fields.json`, the map's fields and their recorder.
+//! - `estimates.rs`: `estimate.nc` and `tracks.nc` (CF-1.8) and their recorder.
+//! - `tables.rs`: `timeseries.csv` positions and `plans.csv` (both layouts) read back.
+mod estimates;
+mod fields;
+mod tables;
+
+pub use estimates::{write_estimates, write_estimates_created, EstimateRecorder};
+pub use fields::{
+    AreasDoc, FieldFrame, FieldLog, FieldsDoc, GeoDoc, GridDoc, StepSeries, Units, FIELDS_FORMAT,
+};
+pub use tables::{read_flown, read_plans, PlanAreas, Timed};
+
+/// What reading or writing a run directory's file can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum RunDirError {
+    /// A file or a setting that does not hold what it must (names the file, line and
+    /// column, or the key).
+    #[error("{0}")]
+    Invalid(String),
+    /// A file that could not be written.
+    #[error("writing {0}")]
+    Output(String),
+}
