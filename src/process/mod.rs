@@ -10,7 +10,8 @@ mod stepper;
 pub use advection::{cfl_dt_max, cfl_dt_max_over, Advection, FaceVelocities};
 pub use flow::{Axis, FlowField, ForecastFlow, GriddedFlow, PaperFlow, UniformFlow};
 pub use model::{
-    integrate, Boundary, BoundaryCondition, Operators, ProcessModel, Rk4Workspace, SourceScaling,
+    integrate, spin_up, Boundary, BoundaryCondition, Operators, ProcessModel, Rk4Workspace,
+    SourceScaling,
 };
 pub use source::{FixedSource, PaperTrack, SourceTrack, WaypointTrack};
 pub use stepper::{ProcessStepper, SspRk3Workspace};

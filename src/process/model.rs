@@ -323,6 +323,14 @@ impl Rk4Workspace {
     }
 }
 
+/// The true `c` at `t = 0`: the process alone from `c(t_start) = 0` (the leaking
+/// before estimation starts, spec §7), with step `dt`.
+pub fn spin_up(model: &ProcessModel, theta: &[f64], t_start: f64, dt: f64) -> Vec<f64> {
+    let mut c = vec![0.0; model.n_states()];
+    integrate(model, &mut c, theta, t_start, 0.0, dt, |_, _| {});
+    c
+}
+
 /// Integrate the true process from `t0` to `t1` with step `dt` (RK4 for `central`,
 /// SSP-RK3 for `upwind` and `tvd`, `stepper.rs`), calling `each(t, c)` after every step
 /// (and once at `t0`).

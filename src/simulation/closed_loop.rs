@@ -25,7 +25,7 @@ use super::strategy::{Motion, PlanEvent, Strategy, StrategyError};
 use crate::estimation::{AdaptiveObserver, ObserverError};
 use crate::grid::Grid;
 use crate::planning::PlanStatus;
-use crate::process::{integrate, Operators, ProcessModel, ProcessStepper};
+use crate::process::{spin_up, Operators, ProcessModel, ProcessStepper};
 use crate::scenario::Scenario;
 use crate::sensing::MeasurementMatrix;
 use crate::vehicle::{step_rk4, Reference, UavParams, UavState};
@@ -146,16 +146,7 @@ impl Truth {
     fn new(s: &Scenario) -> Self {
         let model = s.process_model();
         let theta = s.theta();
-        let mut c = vec![0.0; model.n_states()];
-        integrate(
-            &model,
-            &mut c,
-            &theta,
-            s.process.t_start,
-            0.0,
-            s.process.dt,
-            |_, _| {},
-        );
+        let c = spin_up(&model, &theta, s.process.t_start, s.process.dt);
         let o = model.operators(0.0);
         Self {
             stepper: ProcessStepper::new(&model),

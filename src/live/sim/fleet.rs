@@ -22,7 +22,7 @@ use super::vehicle::SimVehicle;
 use crate::live::link::{check, decode, Link, Signing, Verdict};
 use crate::live::spec::Endpoint;
 use crate::live::transport::{self, Transport};
-use crate::process::{integrate, ProcessStepper};
+use crate::process::{spin_up, ProcessStepper};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
 use crate::sensing::{sensor_rows, SensorModel};
@@ -203,16 +203,7 @@ impl FlySim {
         let n = model.n_states();
         let dt = s.observer.dt;
         let t_stop = opts.t_stop.unwrap_or(s.process.t_end + 3.0);
-        let mut c = vec![0.0; n];
-        integrate(
-            &model,
-            &mut c,
-            &theta,
-            s.process.t_start,
-            0.0,
-            s.process.dt,
-            |_, _| {},
-        );
+        let c = spin_up(&model, &theta, s.process.t_start, s.process.dt);
         let sign = |link_id: u8| opts.signing_key.map(|k| Signing::new(k, link_id));
         let signing: Vec<Option<Signing>> = (0..links.len()).map(|i| sign(i as u8)).collect();
         let uavs: Vec<SimVehicle> = s
