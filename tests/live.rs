@@ -852,6 +852,8 @@ fn boot_clocks_far_from_mission_time_under_system_time() {
     // base run reached the session here too.
     assert!(c.get("held_for_clock") > 0);
     assert_eq!(c.get("readings"), b.counters.get("readings"));
+    // The observer waited while the clocks were learnt: none of them was late.
+    assert_eq!(c.get("late_reading"), b.counters.get("late_reading"));
     // The same estimate within 25 % (the bound).
     let (it, _, n) = error_integrals(&truth2, &out, 2);
     assert!(n >= 55, "only {n} shared rows");
@@ -1269,4 +1271,69 @@ fn export_mission_works_on_a_live_run_directory() {
         .filter(|f| f["properties"]["sequence"] == "executed")
         .count();
     assert_eq!(planned, 2, "one executed sequence per UAV");
+}
+
+/// A vehicle that never sends a usable SYSTEM_TIME holds the observer back for at
+/// most `CLOCK_WAIT_MS` of wall time; the other vehicle's data then goes on being
+/// assimilated, and the silent clock's messages stay held, never placed.
+#[test]
+fn a_clock_never_learnt_stops_holding_the_observer_after_its_wait() {
+    use mavlink::dialects::ardupilotmega::*;
+    use spillsense::live::log::{to_hex, Event};
+    use spillsense::live::{encode, MavMessage, Verdict};
+    let s = scenario("clock = \"system_time\"\n");
+    let start = spillsense::geo::Epoch::parse("2026-12-15T12:00:00Z")
+        .unwrap()
+        .unix_seconds;
+    let frame = s.geo.as_ref().unwrap().frame();
+    let mut session = Session::new(&s, None, 0).unwrap();
+    let feed = |session: &mut Session, wall_ms: u64, sys: u8, m: &MavMessage| {
+        session.handle(&Event::Packet {
+            wall_ms,
+            link: sys as usize - 1,
+            verdict: Verdict::Ok,
+            hex: to_hex(&encode(sys, 1, 0, m, None)),
+        });
+    };
+    let gpi = |ms: u32, q: [f64; 2]| {
+        let (lat, lon) = frame.to_geodetic(q);
+        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            time_boot_ms: ms,
+            lat: (lat * 1e7).round() as i32,
+            lon: (lon * 1e7).round() as i32,
+            ..Default::default()
+        })
+    };
+    // Vehicle 1 never has GPS time; vehicle 2 booted at t = 0 and says so. One
+    // message each per 100 ms of vehicle time, at 2.5× (40 wall ms apart).
+    for k in 0..200u32 {
+        let (t, wall) = (k as f64 * 0.1, 40 * k as u64);
+        feed(&mut session, wall, 1, &gpi(100 * k, [100.0, 100.0 + t]));
+        if k % 10 == 0 {
+            let st = MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+                time_unix_usec: ((start + t) * 1e6).round() as u64,
+                time_boot_ms: 100 * k,
+            });
+            feed(&mut session, wall, 2, &st);
+        }
+        feed(&mut session, wall, 2, &gpi(100 * k, [200.0, 100.0 + t]));
+        if wall < spillsense::live::CLOCK_WAIT_MS {
+            assert_eq!(
+                session.k_obs_t(),
+                0.0,
+                "the observer waited at wall {wall} ms"
+            );
+        }
+    }
+    // 3 s of wall time after the wait: the observer followed vehicle 2's clock.
+    assert!(
+        session.k_obs_t() > 15.0,
+        "observer at {} s",
+        session.k_obs_t()
+    );
+    assert!(
+        session.vehicles[0].fixes.is_empty(),
+        "vehicle 1 was never placed"
+    );
+    assert!(session.counters.get("held_for_clock") >= 200);
 }

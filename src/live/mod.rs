@@ -51,7 +51,7 @@ mod replan;
 mod session;
 
 pub use registry::{Counters, FenceState, Fix, SentPlan, UploadKind, Vehicle};
-pub use session::Session;
+pub use session::{Session, CLOCK_WAIT_MS, HELD_MAX};
 mod driver;
 mod replay;
 

@@ -8,7 +8,8 @@
 //! `time_boot_ms / 1000` s under `boot` (fly-sim boots its vehicles at `t = 0`), or
 //! through its component's `SYSTEM_TIME` under `system_time`. A message whose
 //! component's clock is not known yet is held (up to [`HELD_MAX`] per component) and
-//! taken in order once it is. The session clock `T` is the latest mission time heard. The observer (18)–(24), (33)–(34) steps `[t_k, t_k + dt]` on the nodes
+//! taken in order once it is; meanwhile the observer waits (at most [`CLOCK_WAIT_MS`]
+//! of wall time), so those readings are not late. The session clock `T` is the latest mission time heard. The observer (18)–(24), (33)–(34) steps `[t_k, t_k + dt]` on the nodes
 //! `t_k = k dt` (`dt = observer.dt`) once `T ≥ t_{k+1} + assimilation_lag_s`; a reading
 //! belongs to its nearest node and arrives too late when that node was used. Wall time
 //! drives only the link: upload timeouts and "lost" (`timeout_s` of silence).
@@ -47,6 +48,12 @@ use crate::simulation::{Assimilator, Readings};
 /// telemetry at 10 Hz. Beyond, they are refused as `clock_unknown`.
 pub const HELD_MAX: usize = 600;
 
+/// Wall ms the observer waits for a component whose messages are held: three
+/// `SYSTEM_TIME` at 1 Hz learn a clock in 2–3 s, so the readings held meanwhile are
+/// not late when it is known. A component that takes longer no longer holds the
+/// others back (its messages stay held until its clock is known or [`HELD_MAX`]).
+pub const CLOCK_WAIT_MS: u64 = 5000;
+
 /// The session: registry, observer, planner and the outputs in memory.
 pub struct Session {
     pub(super) s: Scenario,
@@ -73,6 +80,8 @@ pub struct Session {
     pub clocks: BootClocks,
     /// Timed messages waiting for their component's clock: (link, system, component).
     held: Vec<(usize, (u8, u8), MavMessage)>,
+    /// Per component with held messages, the wall ms of its first.
+    held_since: std::collections::BTreeMap<(u8, u8), u64>,
     pub now_ms: u64,
     pub out: Outputs,
     /// Lines for the log, drained by the driver.
@@ -141,6 +150,7 @@ impl Session {
             clock_t: f64::NEG_INFINITY,
             clocks: BootClocks::new(live.clock, start_unix_s(s)?),
             held: Vec::new(),
+            held_since: Default::default(),
             now_ms: 0,
             out,
             log: Vec::new(),
@@ -344,6 +354,7 @@ impl Session {
                     .into_iter()
                     .partition(|h| h.1 == id);
                 self.held = rest;
+                self.held_since.remove(&id);
                 for (l, id, m) in mine {
                     self.timed(l, id, m);
                 }
@@ -378,6 +389,7 @@ impl Session {
             if self.held.iter().filter(|h| h.1 == id).count() < HELD_MAX {
                 self.counters.add("held_for_clock", 1);
                 self.held.push((link, id, msg));
+                self.held_since.entry(id).or_insert(self.now_ms);
             } else {
                 self.reject(
                     "clock_unknown",
@@ -536,6 +548,16 @@ impl Session {
 
     /// [`Self::advance`] with a node taken once the clock is `lag` s past it.
     fn advance_with_lag(&mut self, lag: f64) {
+        // A clock being learnt holds the observer back (not at the end: lag 0).
+        let now = self.now_ms;
+        if lag > 0.0
+            && self
+                .held_since
+                .values()
+                .any(|&t0| now.saturating_sub(t0) < CLOCK_WAIT_MS)
+        {
+            return;
+        }
         while !self.finished && (self.asm.k() + 1) as f64 * self.dt + lag <= self.clock_t + 1e-9 {
             let k = self.asm.k();
             let t = self.asm.t();
