@@ -861,14 +861,48 @@ fn boot_clocks_far_from_mission_time_under_system_time() {
     assert!((it - bt).abs() <= 0.25 * bt, "∫‖θ−θ̂‖ {it} vs {bt}");
 }
 
+/// `m` from system `sys` (autopilot component 1) on link `sys − 1`, arriving at
+/// `wall_ms`, straight into a session (no sockets).
+fn feed_from(session: &mut Session, wall_ms: u64, sys: u8, m: &spillsense::live::MavMessage) {
+    use spillsense::live::log::{to_hex, Event};
+    session.handle(&Event::Packet {
+        wall_ms,
+        link: sys as usize - 1,
+        verdict: spillsense::live::Verdict::Ok,
+        hex: to_hex(&spillsense::live::encode(sys, 1, 0, m, None)),
+    });
+}
+
+/// `GLOBAL_POSITION_INT` stamped `ms` at local `q` (m).
+fn position_msg(
+    frame: &spillsense::geo::LocalFrame,
+    ms: u32,
+    q: [f64; 2],
+) -> spillsense::live::MavMessage {
+    use mavlink::dialects::ardupilotmega::*;
+    let (lat, lon) = frame.to_geodetic(q);
+    MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+        time_boot_ms: ms,
+        lat: (lat * 1e7).round() as i32,
+        lon: (lon * 1e7).round() as i32,
+        ..Default::default()
+    })
+}
+
+/// `SYSTEM_TIME`: UTC `unix_s` (s) against the boot clock at `boot_ms`.
+fn system_time_msg(unix_s: f64, boot_ms: u32) -> spillsense::live::MavMessage {
+    use mavlink::dialects::ardupilotmega::*;
+    MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+        time_unix_usec: (unix_s * 1e6).round() as u64,
+        time_boot_ms: boot_ms,
+    })
+}
+
 /// Bad clocks straight into a session: a SYSTEM_TIME without GPS time is ignored, a
 /// forged jump is refused and counted, a message before its clock is known is held
 /// and taken at its true time once the clock is known.
 #[test]
 fn clock_bad_input_is_counted_and_never_assimilated_at_a_wrong_time() {
-    use mavlink::dialects::ardupilotmega::*;
-    use spillsense::live::log::{to_hex, Event};
-    use spillsense::live::{encode, MavMessage, Verdict};
     let s = scenario("clock = \"system_time\"\n");
     let start = spillsense::geo::Epoch::parse("2026-12-15T12:00:00Z")
         .unwrap()
@@ -876,30 +910,14 @@ fn clock_bad_input_is_counted_and_never_assimilated_at_a_wrong_time() {
     let frame = s.geo.as_ref().unwrap().frame();
     let mut session = Session::new(&s, None, 0).unwrap();
     let mut wall = 0;
-    let mut feed = |session: &mut Session, m: &MavMessage| {
+    let mut feed = |session: &mut Session, m: &spillsense::live::MavMessage| {
         wall += 1;
-        session.handle(&Event::Packet {
-            wall_ms: wall,
-            link: 0,
-            verdict: Verdict::Ok,
-            hex: to_hex(&encode(1, 1, 0, m, None)),
-        });
+        feed_from(session, wall, 1, m);
     };
     // Booted 100 s before t = 0: at mission t the stamp is 1000 (t + 100) ms.
     let boot_ms = |t: f64| ((t + 100.0) * 1000.0).round() as u32;
-    let st = |t: f64, unix: f64| {
-        MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
-            time_unix_usec: (unix * 1e6).round() as u64,
-            time_boot_ms: boot_ms(t),
-        })
-    };
-    let (lat, lon) = frame.to_geodetic([100.0, 100.0]);
-    let gpi = MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-        time_boot_ms: boot_ms(0.5),
-        lat: (lat * 1e7).round() as i32,
-        lon: (lon * 1e7).round() as i32,
-        ..Default::default()
-    });
+    let st = |t: f64, unix: f64| system_time_msg(unix, boot_ms(t));
+    let gpi = position_msg(&frame, boot_ms(0.5), [100.0, 100.0]);
     feed(&mut session, &gpi);
     assert_eq!(session.counters.get("held_for_clock"), 1);
     assert!(
@@ -1278,43 +1296,21 @@ fn export_mission_works_on_a_live_run_directory() {
 /// assimilated, and the silent clock's messages stay held, never placed.
 #[test]
 fn a_clock_never_learnt_stops_holding_the_observer_after_its_wait() {
-    use mavlink::dialects::ardupilotmega::*;
-    use spillsense::live::log::{to_hex, Event};
-    use spillsense::live::{encode, MavMessage, Verdict};
     let s = scenario("clock = \"system_time\"\n");
     let start = spillsense::geo::Epoch::parse("2026-12-15T12:00:00Z")
         .unwrap()
         .unix_seconds;
     let frame = s.geo.as_ref().unwrap().frame();
     let mut session = Session::new(&s, None, 0).unwrap();
-    let feed = |session: &mut Session, wall_ms: u64, sys: u8, m: &MavMessage| {
-        session.handle(&Event::Packet {
-            wall_ms,
-            link: sys as usize - 1,
-            verdict: Verdict::Ok,
-            hex: to_hex(&encode(sys, 1, 0, m, None)),
-        });
-    };
-    let gpi = |ms: u32, q: [f64; 2]| {
-        let (lat, lon) = frame.to_geodetic(q);
-        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-            time_boot_ms: ms,
-            lat: (lat * 1e7).round() as i32,
-            lon: (lon * 1e7).round() as i32,
-            ..Default::default()
-        })
-    };
+    let feed = feed_from;
+    let gpi = |ms: u32, q: [f64; 2]| position_msg(&frame, ms, q);
     // Vehicle 1 never has GPS time; vehicle 2 booted at t = 0 and says so. One
     // message each per 100 ms of vehicle time, at 2.5× (40 wall ms apart).
     for k in 0..200u32 {
         let (t, wall) = (k as f64 * 0.1, 40 * k as u64);
         feed(&mut session, wall, 1, &gpi(100 * k, [100.0, 100.0 + t]));
         if k % 10 == 0 {
-            let st = MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
-                time_unix_usec: ((start + t) * 1e6).round() as u64,
-                time_boot_ms: 100 * k,
-            });
-            feed(&mut session, wall, 2, &st);
+            feed(&mut session, wall, 2, &system_time_msg(start + t, 100 * k));
         }
         feed(&mut session, wall, 2, &gpi(100 * k, [200.0, 100.0 + t]));
         if wall < spillsense::live::CLOCK_WAIT_MS {

@@ -37,10 +37,10 @@ pub enum ClockSource {
     SystemTime,
 }
 
-/// Samples in the median, s: about 10 s of `SYSTEM_TIME` at 1 Hz, so a drifting boot
+/// Samples in the median (a count): about 10 s of `SYSTEM_TIME` at 1 Hz, so a drifting boot
 /// crystal (≈ 20 ppm, 0.2 ms in 10 s) is followed and one outlier never decides.
 pub const WINDOW: usize = 9;
-/// Samples before a clock is known.
+/// Samples (a count) before a clock is known.
 pub const MIN_SAMPLES: usize = 3;
 /// Largest spread, s, of the first samples for the clock to count as known: the
 /// two stamps of one `SYSTEM_TIME` are taken within a scheduler tick (ms), so samples

@@ -83,23 +83,13 @@ pub fn open_links(s: &Scenario) -> Result<Vec<Box<dyn Transport>>, String> {
         .as_ref()
         .ok_or("the scenario has no [live] section")?;
     let mut links: Vec<Option<Box<dyn Transport>>> = live.vehicles.iter().map(|_| None).collect();
-    for (i, v) in live.vehicles.iter().enumerate() {
-        if links[i].is_some() {
-            continue;
-        }
+    for g in live.connection_groups() {
+        let (i, v) = (g[0], &live.vehicles[g[0]]);
         let ep = Endpoint::parse(&v.connection)?;
         let t = transport::open(ep)
             .map_err(|e| format!("live.vehicles[{i}]: {}: {e}", v.connection))?;
-        let group: Vec<usize> = (i..live.vehicles.len())
-            .filter(|&j| live.vehicles[j].connection == v.connection)
-            .collect();
-        if group.len() == 1 {
-            links[i] = Some(t);
-        } else {
-            let ids: Vec<u8> = group.iter().map(|&j| live.vehicles[j].system_id).collect();
-            for (j, port) in group.into_iter().zip(transport::share(t, &ids)) {
-                links[j] = Some(port);
-            }
+        for (&j, port) in g.iter().zip(transport::share(t, &live.system_ids(&g))) {
+            links[j] = Some(port);
         }
     }
     Ok(links.into_iter().flatten().collect())

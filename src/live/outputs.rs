@@ -207,8 +207,8 @@ impl Session {
             "counters": self.counters,
             "lost_now": lost,
             // Heard but not armed in a mode that follows our commands (`modes.rs`).
-            "waiting_now": self.vehicles.iter().map(|v| v.last_heard_ms.is_some()
-                && !v.readiness.as_ref().is_some_and(|r| r.follows)).collect::<Vec<bool>>(),
+            "waiting_now": self.vehicles.iter().map(|v| v.present() && !v.ready())
+                .collect::<Vec<bool>>(),
             "mode_now": self.vehicles.iter().map(|v| v.readiness.as_ref().map(|r| r.mode.clone()))
                 .collect::<Vec<Option<String>>>(),
             "last_delivered_plan": delivered,

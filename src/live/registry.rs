@@ -82,6 +82,17 @@ pub struct Vehicle {
 }
 
 impl Vehicle {
+    /// Heard, and not lost.
+    pub fn present(&self) -> bool {
+        !self.lost && self.last_heard_ms.is_some()
+    }
+
+    /// Present, armed and in a mode that follows our commands (`modes.rs`): planned
+    /// for. A present vehicle that is not ready is *waiting*.
+    pub fn ready(&self) -> bool {
+        self.present() && self.readiness.as_ref().is_some_and(|r| r.follows)
+    }
+
     /// Add a fix; `false` (and nothing stored) when it is older than the last one.
     pub fn push_fix(&mut self, f: Fix) -> bool {
         if self.fixes.back().is_some_and(|b| f.t <= b.t) {

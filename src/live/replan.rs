@@ -146,12 +146,11 @@ impl Session {
         let boundary_ms = self.now_ms;
         // Heard, not lost, armed and in a mode that follows our commands (`modes.rs`);
         // the others wait for a later replan.
-        let heard = |v: &&super::registry::Vehicle| !v.lost && v.last_heard_ms.is_some();
         let waiting: Vec<usize> = self
             .vehicles
             .iter()
             .enumerate()
-            .filter(|(_, v)| heard(v) && !v.readiness.as_ref().is_some_and(|r| r.follows))
+            .filter(|(_, v)| v.present() && !v.ready())
             .map(|(i, _)| i)
             .collect();
         if !waiting.is_empty() {
@@ -162,7 +161,7 @@ impl Session {
             .vehicles
             .iter()
             .enumerate()
-            .filter(|(_, v)| heard(v) && v.readiness.as_ref().is_some_and(|r| r.follows))
+            .filter(|(_, v)| v.ready())
             .filter_map(|(i, v)| v.position_at(t).map(|q| (i, q)))
             .collect();
         if active.is_empty() {

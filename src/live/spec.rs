@@ -192,6 +192,28 @@ impl Endpoint {
 }
 
 impl LiveSpec {
+    /// The vehicles by `connection`: one group (indices into `vehicles`, in order) per
+    /// distinct connection, in order of first appearance. A group of more than one is
+    /// a link the vehicles share, told apart by system id.
+    pub fn connection_groups(&self) -> Vec<Vec<usize>> {
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for (i, v) in self.vehicles.iter().enumerate() {
+            match groups
+                .iter_mut()
+                .find(|g| self.vehicles[g[0]].connection == v.connection)
+            {
+                Some(g) => g.push(i),
+                None => groups.push(vec![i]),
+            }
+        }
+        groups
+    }
+
+    /// The system ids of a group of [`Self::connection_groups`].
+    pub fn system_ids(&self, group: &[usize]) -> Vec<u8> {
+        group.iter().map(|&j| self.vehicles[j].system_id).collect()
+    }
+
     /// Errors name the key, e.g. `live.vehicles[1].sensor`.
     pub fn validate(&self, n_uavs: usize) -> Result<(), String> {
         if self.vehicles.len() != n_uavs {

@@ -313,8 +313,12 @@ impl Transport for Port {
 
 /// One link for the vehicles with these system ids (in `[[live.vehicles]]` order):
 /// their datagrams told apart by system id, each answered where it last spoke from.
+/// One id: the link itself (the session refuses a stranger's packets on it).
 pub fn share(link: Box<dyn Transport>, system_ids: &[u8]) -> Vec<Box<dyn Transport>> {
     let n = system_ids.len();
+    if n == 1 {
+        return vec![link];
+    }
     let hub = Arc::new(Mutex::new(Hub {
         link,
         system_ids: system_ids.to_vec(),

@@ -286,18 +286,20 @@ fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
     let areas = read_plans(path).map_err(|e| e.to_string())?;
     if let (Some(_), Some(_), Some(ct)) = (col("uav"), col("areas"), col("t")) {
         // `live`'s layout, a row per plan and UAV: the status of each time's first row.
+        // Grouped as `read_plans` groups them: by the parsed time (it has checked
+        // every time parses).
         let mut status: Vec<String> = Vec::new();
-        let mut last: Option<&str> = None;
+        let mut last: Option<f64> = None;
         for (_, rec) in &table.rows {
-            let t = rec.get(ct).unwrap_or("");
-            if last != Some(t) {
+            let t = rec.get(ct).and_then(|v| v.parse::<f64>().ok());
+            if last != t {
                 status.push(
                     col("status")
                         .and_then(|c| rec.get(c))
                         .unwrap_or("")
                         .to_string(),
                 );
-                last = Some(t);
+                last = t;
             }
         }
         return Ok(areas

@@ -27,27 +27,21 @@ fn mem_links(s: &Scenario) -> (Vec<Box<dyn Transport>>, Vec<Box<dyn Transport>>)
     let Some(live) = s.live.as_ref() else {
         return (Vec::new(), Vec::new());
     };
-    let v = &live.vehicles;
-    let mut ours: Vec<Option<Box<dyn Transport>>> = v.iter().map(|_| None).collect();
-    let mut theirs: Vec<Option<Box<dyn Transport>>> = v.iter().map(|_| None).collect();
-    for i in 0..v.len() {
-        if ours[i].is_some() {
-            continue;
-        }
-        let group: Vec<usize> = (i..v.len())
-            .filter(|&j| v[j].connection == v[i].connection)
-            .collect();
-        if group.len() == 1 {
+    let n = live.vehicles.len();
+    let mut ours: Vec<Option<Box<dyn Transport>>> = (0..n).map(|_| None).collect();
+    let mut theirs: Vec<Option<Box<dyn Transport>>> = (0..n).map(|_| None).collect();
+    for g in live.connection_groups() {
+        if let [i] = g[..] {
             let (a, b) = mem_pair();
             ours[i] = Some(Box::new(a));
             theirs[i] = Some(Box::new(b));
-        } else {
-            let (hub, ends) = mem_hub(group.len());
-            let ids: Vec<u8> = group.iter().map(|&j| v[j].system_id).collect();
-            for ((&j, port), end) in group.iter().zip(share(Box::new(hub), &ids)).zip(ends) {
-                ours[j] = Some(port);
-                theirs[j] = Some(Box::new(end));
-            }
+            continue;
+        }
+        let (hub, ends) = mem_hub(g.len());
+        let ports = share(Box::new(hub), &live.system_ids(&g));
+        for ((&j, port), end) in g.iter().zip(ports).zip(ends) {
+            ours[j] = Some(port);
+            theirs[j] = Some(Box::new(end));
         }
     }
     (
