@@ -3,8 +3,8 @@ use std::sync::Arc;
 
 use spillsense::grid::Grid;
 use spillsense::process::{
-    integrate, Boundary, BoundaryCondition, FixedSource, FlowField, PaperFlow, PaperTrack,
-    ProcessModel, SourceScaling, UniformFlow,
+    integrate, open_loop_psi, spin_up, Advection, Boundary, BoundaryCondition, FixedSource,
+    FlowField, PaperFlow, PaperTrack, ProcessModel, SourceScaling, UniformFlow,
 };
 use spillsense::scenario::Scenario;
 use spillsense::sensing::{MeasurementMatrix, SensorModel};
@@ -249,4 +249,38 @@ fn time_step_is_converged_at_the_default() {
     println!("relative change of c(300) when halving dt: {:e}", num / den);
     assert!(den > 0.1, "the plume exists");
     assert!(num / den < 1e-6, "relative change {:e}", num / den);
+}
+
+/// `Ψ(0)` of leaks that began at `t_start` is the oil of the truth's spin-up per unit
+/// leak rate: `c(0) = Ψ(0) θ` with the paper's zero inflow (`g = 0`). For `central`
+/// both are RK4 on the same operators at the same times, so they agree to round-off
+/// (1e-12 of the plume's size). For `upwind` the truth steps with SSP-RK3 and `Ψ`
+/// with RK4; both are converged at `dt` = 0.1 s (`time_step_is_converged_at_the_default`
+/// bounds the step error by 1e-6), so 1e-5 leaves a factor 10 for the two methods'
+/// different constants.
+#[test]
+fn open_loop_psi_reproduces_the_spin_up() {
+    for (adv, tol) in [(Advection::Central, 1e-12), (Advection::Upwind, 1e-5)] {
+        let mut s = Scenario::paper();
+        s.process.advection = adv;
+        let m = s.process_model();
+        let theta = s.theta();
+        let c0 = spin_up(&m, &theta, s.process.t_start, s.process.dt);
+        let psi = open_loop_psi(&m, s.process.t_start, s.process.dt);
+        let num = (0..m.n_states())
+            .map(|i| {
+                let v: f64 = (0..theta.len()).map(|j| psi[(i, j)] * theta[j]).sum();
+                (v - c0[i]).powi(2)
+            })
+            .sum::<f64>()
+            .sqrt();
+        let den = c0.iter().map(|y| y * y).sum::<f64>().sqrt();
+        println!("{adv:?}: |Ψ(0)θ − c(0)| / |c(0)| = {:e}", num / den);
+        assert!(den > 0.01, "the spin-up leaves oil");
+        assert!(num / den < tol, "{adv:?}: relative gap {:e}", num / den);
+    }
+    // A leak start at or after t = 0 leaves Ψ(0) = 0 (Table III).
+    let m = Scenario::paper().process_model();
+    let psi = open_loop_psi(&m, 0.0, 0.1);
+    assert!((0..psi.nrows()).all(|i| (0..psi.ncols()).all(|j| psi[(i, j)] == 0.0)));
 }

@@ -8,5 +8,6 @@ pub mod two_stage;
 pub use covariance::{Covariance, CovarianceChoice};
 pub use observer::{AdaptiveObserver, ObserverError};
 pub use settings::{
-    ForecastError, ObserverSettings, ThetaUpdate, DEFAULT_LOCALIZATION_RADIUS, TABLE_III_R,
+    ErrorBars, ForecastError, ObserverSettings, ThetaUpdate, DEFAULT_LOCALIZATION_RADIUS,
+    TABLE_III_R,
 };

@@ -52,7 +52,7 @@ use faer::{Mat, Side};
 
 use super::covariance::{self, Covariance, DenseCovariance};
 use super::two_stage::ThetaFilter;
-use super::{ObserverSettings, ThetaUpdate};
+use super::{ErrorBars, ObserverSettings, ThetaUpdate};
 use crate::grid::Grid;
 use crate::process::Operators;
 use crate::sensing::{MeasurementMatrix, SensorRow};
@@ -167,8 +167,15 @@ impl AdaptiveObserver {
             cpsi: Mat::zeros(max_rows, n_theta),
             rvar: vec![0.0; max_rows],
         };
-        let theta_filter = (settings.theta_update == ThetaUpdate::Kalman)
-            .then(|| ThetaFilter::new(n_theta, settings.theta_prior_std.unwrap_or(1.0)));
+        let theta_filter = (settings.theta_update == ThetaUpdate::Kalman).then(|| {
+            let prior = settings.theta_prior_std.unwrap_or(1.0);
+            match settings.theta_error_bars {
+                ErrorBars::Model => ThetaFilter::new(n_theta, prior),
+                ErrorBars::Calibrated => {
+                    ThetaFilter::calibrated(n_theta, prior, settings.score_block_s)
+                }
+            }
+        });
         Self {
             settings: settings.clone(),
             t: t0,
@@ -359,6 +366,7 @@ impl AdaptiveObserver {
         }
         if let Some(f) = self.theta_filter.as_mut() {
             f.update(
+                self.t,
                 &mut self.theta_hat,
                 &self.ws.innov[..m],
                 self.ws.cpsi.as_ref().subrows(0, m),

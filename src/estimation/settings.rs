@@ -30,6 +30,18 @@ pub enum ThetaUpdate {
     Kalman,
 }
 
+/// What `σ(θ̂)` reports under `kalman` (`estimation::two_stage`, "Error bars").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorBars {
+    /// `σ` of the model's `Σ_θ`: exact when the observer's model is the truth's.
+    Model,
+    /// The model's `σ` widened by the scores' variance factor `√max(1, λᵢ)`, which the
+    /// data estimate (batch means over `score_block_s`): what a responder should read.
+    #[default]
+    Calibrated,
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverSettings {
@@ -61,6 +73,20 @@ pub struct ObserverSettings {
     /// (`Σ_θ(0) = σ_θ(0)² I`). Left out: `sqrt(costmap.prior_theta_variance)`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theta_prior_std: Option<f64>,
+    /// Under `kalman`: `calibrated` (default) or `model` error bars (`ErrorBars`).
+    pub theta_error_bars: ErrorBars,
+    /// Block length of the scores' batch means for `calibrated` error bars, s. Longer
+    /// than one pass over a plume (a 250 m area at 10 m/s takes 25 s), so that the
+    /// correlated readings of one pass fall in one block; short enough for tens of
+    /// blocks in a run.
+    pub score_block_s: f64,
+    /// When the leaks began, s of mission time (≤ 0), as the incident report gives it
+    /// (a collision's time, an AIS track that stops). The observer then starts from
+    /// `Ψ(0)` of the leaks since then (`process::open_loop_psi`), so the oil already on
+    /// the water at `t = 0` is `Ψ(0) θ`, not an unexplained `z(0)`. Left out: Table III's
+    /// `Ψ(0) = 0` (the leaks begin when estimation does).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leak_start: Option<f64>,
     /// Model error in the current: the observer and the cost map use the truth's
     /// current scaled and turned by this (`process::ForecastFlow`), while the truth
     /// keeps `process.current`. Left out: the observer knows the current.
@@ -95,6 +121,9 @@ impl Default for ObserverSettings {
             gamma: 1.0,
             theta_update: ThetaUpdate::Gradient,
             theta_prior_std: None,
+            theta_error_bars: ErrorBars::Calibrated,
+            score_block_s: 60.0,
+            leak_start: None,
             forecast: None,
             theta_initial: Vec::new(),
             dt: 0.1,
@@ -128,6 +157,7 @@ impl ObserverSettings {
             ("r", self.r()),
             ("gamma", self.gamma),
             ("dt", self.dt),
+            ("score_block_s", self.score_block_s),
             ("model_error", self.model_error.unwrap_or(1.0)),
             ("theta_prior_std", self.theta_prior_std.unwrap_or(1.0)),
         ] {
@@ -150,6 +180,14 @@ impl ObserverSettings {
                 return Err((
                     k.into(),
                     format!("must be at most 1e150 (its square must stay finite), got {v:?}"),
+                ));
+            }
+        }
+        if let Some(t) = self.leak_start {
+            if !(t.is_finite() && t <= 0.0) {
+                return Err((
+                    "leak_start".into(),
+                    format!("must be a finite time at or before t = 0 (s), got {t}"),
                 ));
             }
         }

@@ -4,6 +4,7 @@
 mod advection;
 mod flow;
 mod model;
+mod sensitivity;
 mod source;
 mod stepper;
 
@@ -13,5 +14,6 @@ pub use model::{
     integrate, spin_up, Boundary, BoundaryCondition, Operators, ProcessModel, Rk4Workspace,
     SourceScaling,
 };
+pub use sensitivity::{open_loop_psi, rk4_psi};
 pub use source::{FixedSource, PaperTrack, SourceTrack, WaypointTrack};
 pub use stepper::{ProcessStepper, SspRk3Workspace};

@@ -18,7 +18,7 @@ use faer::Mat;
 use super::strategy::PlanContext;
 use super::theta_info::{add_theta_information, theta_std_of};
 use crate::estimation::{AdaptiveObserver, Covariance, ObserverError};
-use crate::process::{Operators, ProcessModel};
+use crate::process::{open_loop_psi, Operators, ProcessModel};
 use crate::scenario::Scenario;
 use crate::sensing::MeasurementMatrix;
 use crate::vehicle::{Reference, UavState};
@@ -68,6 +68,9 @@ impl Assimilator {
         let settings = s.observer_settings();
         let mut obs = AdaptiveObserver::on_grid(&settings, &grid, p, max_rows, 0.0);
         obs.noise_relative = s.sensing.noise_relative;
+        if let Some(t_leak) = settings.leak_start {
+            obs.psi = open_loop_psi(&model, t_leak, settings.dt);
+        }
         let o = model.operators(0.0);
         let cov_ops = (!model.advection.is_linear()).then(|| [o.clone(), o.clone(), o.clone()]);
         let theta_info = Mat::from_fn(p, p, |a, b| {

@@ -33,7 +33,7 @@ use faer::Mat;
 use rayon::prelude::*;
 
 use self::patch::{AreaPatch, Scratch};
-use self::window::{rk4_psi, rk4_step_max, window_prior};
+use self::window::{rk4_step_max, window_prior};
 use super::approximator::{
     psi_at_steps, sensitivity_values, theta_prior_information, CostMapInput, CostMapOutput,
 };
@@ -43,6 +43,7 @@ use super::settings::{CostMapSettings, Measure};
 use crate::estimation::covariance::{self, CovarianceChoice, DenseCovariance};
 use crate::estimation::Covariance;
 use crate::estimation::DEFAULT_LOCALIZATION_RADIUS;
+use crate::process::rk4_psi;
 
 /// The cost map of `settings.measure` by the filter engine.
 pub(crate) fn cost_map(

@@ -35,7 +35,7 @@ use super::super::gramian::past_weights;
 use super::super::map::CostMapError;
 use crate::estimation::two_stage::add_information;
 use crate::estimation::Covariance;
-use crate::process::{Operators, ProcessModel};
+use crate::process::{rk4_psi, Operators, ProcessModel};
 use crate::sensing::{MeasurementMatrix, SensorRow};
 
 /// `(P_z(t), Ψ_w(t), Σ_θ(t))` of the module docs.
@@ -65,45 +65,6 @@ pub(crate) fn rk4_step_max(ops: &Operators) -> f64 {
     } else {
         f64::INFINITY
     }
-}
-
-/// One RK4 step of `Ψ̇ = A Ψ + B` (every column of `Ψ` is a leak rate's) of length `h`
-/// with the operators at its start, middle and end; `ws` holds three `n × N_θ` buffers.
-pub(crate) fn rk4_psi(ops: [&Operators; 3], psi: &mut Mat<f64>, h: f64, ws: &mut [Mat<f64>; 3]) {
-    let (n, p) = (psi.nrows(), psi.ncols());
-    for w in ws.iter_mut() {
-        if w.nrows() != n || w.ncols() != p {
-            *w = Mat::zeros(n, p);
-        }
-    }
-    let [k, arg, acc] = ws;
-    acc.copy_from(&*psi);
-    arg.copy_from(&*psi);
-    let stages = [
-        (ops[0], 0.5, h / 6.0),
-        (ops[1], 0.5, h / 3.0),
-        (ops[1], 1.0, h / 3.0),
-        (ops[2], 0.0, h / 6.0),
-    ];
-    for (o, next, w) in stages {
-        for c in 0..p {
-            let (xc, kc) = (arg.col_as_slice(c), k.col_as_slice_mut(c));
-            o.a.mul_vec(xc, kc);
-            for (ki, bi) in kc.iter_mut().zip(o.b.col_as_slice(c)) {
-                *ki += bi;
-            }
-        }
-        for c in 0..p {
-            let (kc, pc) = (k.col_as_slice(c), psi.col_as_slice(c));
-            for (ai, ki) in acc.col_as_slice_mut(c).iter_mut().zip(kc) {
-                *ai += w * ki;
-            }
-            for ((gi, pi), ki) in arg.col_as_slice_mut(c).iter_mut().zip(pc).zip(kc) {
-                *gi = pi + next * h * ki;
-            }
-        }
-    }
-    psi.copy_from(&*acc);
 }
 
 /// Run the filter of the module docs from `P₃(t₀) = p_z` over the samples in

@@ -98,6 +98,20 @@ impl Scenario {
             ));
         }
         self.check_p3_conditioning()?;
+        if let Some(t) = o.leak_start {
+            // The forcing (current, tracks) is read and checked over [t_start, t_end].
+            if t < self.process.t_start - 1e-9 {
+                return Err(FieldError::new(
+                    "observer.leak_start",
+                    format!(
+                        "{} s is before process.t_start = {} s, where the current and the \
+                         tracks are read from",
+                        num(t),
+                        self.process.t_start
+                    ),
+                ));
+            }
+        }
         let t_end = self.process.t_end;
         if o.dt > t_end {
             return Err(FieldError::new(
