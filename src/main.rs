@@ -108,6 +108,10 @@ enum Command {
         /// The output folder of `run` or `compare` (it holds scenario.toml).
         run_dir: PathBuf,
     },
+    /// Write a scenario for a new incident from an area, a current forecast (NetCDF),
+    /// AIS positions and a fleet: the grid, the ships that cross the area, the
+    /// planner's timing and the observer, each with the rule that chose it.
+    Init(InitArgs),
     /// Generate the georeferenced example (current and wind NetCDF, AIS CSV, scenario).
     MakeGeoExample { dir: PathBuf },
     /// Generate the large-area scenario (DIR/large_area.toml, its eddy-and-tide NetCDF
@@ -236,6 +240,60 @@ enum Command {
         #[arg(long)]
         cost_maps: bool,
     },
+}
+
+/// `spillsense init`'s options (`app::InitOptions`).
+#[derive(clap::Args)]
+struct InitArgs {
+    /// South-west then north-east corner, degrees WGS84: LAT0,LON0,LAT1,LON1.
+    #[arg(long, value_parser = degrees::<4>, allow_hyphen_values = true)]
+    area: [f64; 4],
+    /// Current forecast, CF-NetCDF (uo/vo or eastward/northward_sea_water_velocity).
+    #[arg(long)]
+    current: PathBuf,
+    /// AIS positions, CSV with time, mmsi, lat, lon columns.
+    #[arg(long)]
+    ais: PathBuf,
+    #[arg(long)]
+    uavs: usize,
+    /// Launch point, degrees: LAT,LON.
+    #[arg(long, value_parser = degrees::<2>, allow_hyphen_values = true)]
+    launch: [f64; 2],
+    /// The scenario file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Grid spacing, m.
+    #[arg(long, default_value_t = 50.0)]
+    resolution: f64,
+    /// UTC of t = 0 (ISO 8601); default: the current's first time.
+    #[arg(long)]
+    start: Option<String>,
+    /// Run length, s.
+    #[arg(long, default_value_t = 1800.0)]
+    duration: f64,
+    /// UTC when the leaks began (ISO 8601), if the incident report gives it.
+    #[arg(long)]
+    incident: Option<String>,
+    /// UAV cruise speed, m/s.
+    #[arg(long, default_value_t = 10.0)]
+    uav_speed: f64,
+    /// The simulated truth's leak rate per ship, g/s (unknown in a response).
+    #[arg(long, default_value_t = 500.0)]
+    leak_guess: f64,
+}
+
+/// `N` comma-separated numbers.
+fn degrees<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{x}` is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    v.try_into()
+        .map_err(|v: Vec<f64>| format!("{} numbers given, {N} expected (comma-separated)", v.len()))
 }
 
 fn kinds(names: &[String], s: &Scenario) -> Result<Vec<StrategyKind>, app::AppError> {
@@ -376,6 +434,34 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             for f in app::export_run_dir(&run_dir)? {
                 println!("wrote {}", f.display());
             }
+        }
+        Command::Init(a) => {
+            let r = app::init(&app::InitOptions {
+                area: a.area,
+                current: a.current,
+                ais: a.ais,
+                uavs: a.uavs,
+                launch: a.launch,
+                out: a.out.clone(),
+                resolution_m: a.resolution,
+                start: a.start,
+                duration_s: a.duration,
+                incident: a.incident,
+                uav_speed: a.uav_speed,
+                leak_guess: a.leak_guess,
+            })?;
+            println!(
+                "wrote {}: {} x {} nodes at {} m, {} source(s) (MMSI {}), D_t = {} s, N_H = {}, dt = {} s",
+                a.out.display(),
+                r.grid.nx,
+                r.grid.ny,
+                r.grid.h,
+                r.sources.len(),
+                r.sources.iter().map(u64::to_string).collect::<Vec<_>>().join(", "),
+                r.dt_plan,
+                r.steps,
+                r.dt
+            );
         }
         Command::MakeGeoExample { dir } => {
             for f in app::generate_geo_example(&dir)? {

@@ -7,6 +7,7 @@ mod error;
 mod estimates;
 mod export;
 mod geo_example;
+mod init;
 mod large_area;
 mod live;
 mod simulate;
@@ -37,6 +38,7 @@ pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
     GEO_EXAMPLE_TOML,
 };
+pub use init::{init, InitOptions, InitReport};
 pub use large_area::{
     generate_large_area, large_area_ais, EddyTideFlow, LARGE_AREA_MMSI, LARGE_AREA_ORIGIN,
     LARGE_AREA_SHIPS, LARGE_AREA_START, LARGE_AREA_TOML,

@@ -137,6 +137,28 @@ pub fn read_ais_track(path: &Path, q: &AisQuery) -> Result<AisTrack, AisError> {
     parse_ais_track(&text, path, q)
 }
 
+/// The MMSIs of an AIS CSV file, in the order they first appear (`spillsense init`
+/// takes one source per ship that crosses the area).
+pub fn list_mmsis(path: &Path) -> Result<Vec<u64>, AisError> {
+    let text = std::fs::read_to_string(path).map_err(|source| AisError::Io {
+        path: path.into(),
+        source,
+    })?;
+    let table = Table::parse(&text, path, true)?;
+    let cm = column(&table, MMSI_NAMES, "MMSI", path)?;
+    let mut out = Vec::new();
+    for (line, rec) in &table.rows {
+        let v = rec.get(cm).unwrap_or("");
+        let mmsi: u64 = v.parse().map_err(|_| {
+            AisError::from(table.error(*line, Some(cm), format!("`{v}` is not an MMSI number")))
+        })?;
+        if !out.contains(&mmsi) {
+            out.push(mmsi);
+        }
+    }
+    Ok(out)
+}
+
 /// [`read_ais_track`] on text already read (`path` names it in errors).
 pub fn parse_ais_track(text: &str, path: &Path, q: &AisQuery) -> Result<AisTrack, AisError> {
     let table = Table::parse(text, path, true).map_err(|e| {

@@ -140,6 +140,36 @@ pub enum ForcingError {
 }
 
 /// Make longitudes monotonic across a 360° seam (0…360 files that start east of 180).
+/// What a current file covers: its latitude and longitude ranges (degrees) and its
+/// first and last time (s since 1970-01-01T00:00:00Z). `spillsense init` sizes a
+/// scenario's clock from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent {
+    pub lat: (f64, f64),
+    pub lon: (f64, f64),
+    pub time_unix: (f64, f64),
+}
+
+/// The [`Extent`] of a current file (the variables found as for [`read_current`]).
+pub fn current_extent(path: &Path) -> Result<Extent, ForcingError> {
+    let file = netcdf_reader::NcFile::open(path).map_err(|source| ForcingError::Open {
+        path: path.into(),
+        source,
+    })?;
+    let latv = require(&file, &LAT, path)?;
+    let lonv = require(&file, &LON, path)?;
+    let timev = require(&file, &TIME, path)?;
+    let (_, lat) = coordinate(&file, latv, 0, path, "latitude")?;
+    let (_, lon) = coordinate(&file, lonv, 1, path, "longitude")?;
+    let (_, times) = time_axis(&file, timev, path, &Epoch { unix_seconds: 0.0 })?;
+    let t = span(&times);
+    Ok(Extent {
+        lat: span(&lat),
+        lon: span(&unwrap_lon(lon)),
+        time_unix: t,
+    })
+}
+
 fn unwrap_lon(mut lon: Vec<f64>) -> Vec<f64> {
     for k in 1..lon.len() {
         let d = lon[k] - lon[k - 1];

@@ -1,0 +1,570 @@
+//! `spillsense init`: a scenario for a new incident from the responder's own data, an
+//! area, a current forecast (CF-NetCDF, as CMEMS publishes it), AIS positions and a
+//! fleet, written as a commented TOML file that `run`, `compare` and `live` accept.
+//!
+//! Every number the file holds is derived from the inputs by a rule written beside it:
+//!
+//! - **Grid.** Origin at the area's south-west corner, x east, y north; spacing `h` =
+//!   `--resolution`; `N_x, N_y` the smallest multiples of the planner's `γ_xy` with
+//!   `(N + 1) h` at least the area's width and height. At most [`MAX_STATES`] nodes.
+//! - **Clock.** `[geo].start_time` is `--start`, or the current's first time; the run
+//!   lasts `--duration` s and must end inside the current's time axis. With
+//!   `--incident`, the truth leaks from then (`process.t_start`) and the observer knows
+//!   it (`observer.leak_start`).
+//! - **Sources.** One per MMSI of the AIS file whose track is inside the area at some
+//!   time of the run (sampled every [`TRACK_SAMPLE_S`] s). Its leak rate is unknown: the
+//!   file's `leak_rate` is only the simulated truth of `run` and `compare`.
+//! - **Planner areas and timing.** `D_xy = γ_xy h` about [`AREA_M`] m, but at most
+//!   [`MAX_AREAS_PER_SIDE`] areas a side (the MILP's size); `D_t = D_xy / v` (one area
+//!   per `D_t` at the UAV speed `v`, as the paper's reference flies); `N_H` looks 40 %
+//!   of the area's larger side ahead, 4 to 10 steps; `T_H = N_H D_t`.
+//! - **Steps.** `process.dt = observer.dt` is half the TVD scheme's positivity bound
+//!   for the current read (`process::cfl_dt_max_over`), at most 1 s.
+//! - **Observer.** `kalman` with noise in physical units (`response_5km.toml`'s
+//!   choices, which `RESULTS.md` measures).
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::AppError;
+use crate::geo::{Epoch, LocalFrame};
+use crate::grid::Grid;
+use crate::io::ais::{list_mmsis, read_ais_track, AisQuery, NumericTime};
+use crate::io::netcdf_reader::{current_extent, read_current, ForcingRequest};
+use crate::io::FillPolicy;
+use crate::process::{cfl_dt_max_over, Advection, SourceTrack};
+use crate::report::write_atomic;
+use crate::scenario::Scenario;
+
+/// Largest `N_x N_y`: `scenarios/large_area_200.toml` (40 000 nodes, localized `P₃`,
+/// the filter engine) peaks at 787 MiB (`BENCHMARKS.md`); memory grows with `n`.
+pub const MAX_STATES: usize = 40_000;
+/// Target planner area side, m: `large_area.toml`'s 250 m, crossed in 25 s at 10 m/s.
+pub const AREA_M: f64 = 250.0;
+/// Most planner areas along a side: 20 × 20 areas keep the MILP at a few hundred cells.
+pub const MAX_AREAS_PER_SIDE: usize = 20;
+/// Step of the track sampling that decides whether a ship crosses the area, s.
+pub const TRACK_SAMPLE_S: f64 = 10.0;
+/// Horizontal diffusion, m²/s: a coastal sea's sub-grid mixing (`large_area.toml`).
+pub const DIFFUSION: f64 = 1.0;
+
+/// What `init` is given (the CLI's options).
+#[derive(Clone, Debug)]
+pub struct InitOptions {
+    /// South-west then north-east corner: `[lat0, lon0, lat1, lon1]`, degrees WGS84.
+    pub area: [f64; 4],
+    pub current: PathBuf,
+    pub ais: PathBuf,
+    pub uavs: usize,
+    /// `[lat, lon]` of the launch point, degrees.
+    pub launch: [f64; 2],
+    pub out: PathBuf,
+    /// Grid spacing `h`, m.
+    pub resolution_m: f64,
+    /// UTC of `t = 0` (ISO 8601); `None`: the current's first time.
+    pub start: Option<String>,
+    /// Run length, s.
+    pub duration_s: f64,
+    /// UTC when the leaks began (ISO 8601), at or before the start.
+    pub incident: Option<String>,
+    /// UAV cruise speed, m/s.
+    pub uav_speed: f64,
+    /// The simulated truth's leak rate per ship, g/s (a planning guess; unknown).
+    pub leak_guess: f64,
+}
+
+/// What `init` found, for the command's summary.
+#[derive(Clone, Debug)]
+pub struct InitReport {
+    pub grid: Grid,
+    pub sources: Vec<u64>,
+    pub dt_plan: f64,
+    pub steps: usize,
+    pub dt: f64,
+}
+
+fn bad(option: &str, why: impl std::fmt::Display) -> AppError {
+    AppError::Invalid(format!("{option}: {why}"))
+}
+
+fn parse_time(option: &str, text: &str) -> Result<Epoch, AppError> {
+    Epoch::parse(text).map_err(|e| bad(option, format!("`{text}` is not a UTC time: {e}")))
+}
+
+fn check_options(o: &InitOptions) -> Result<(), AppError> {
+    let [la0, lo0, la1, lo1] = o.area;
+    if !o.area.iter().all(|v| v.is_finite()) || la0.abs() > 85.0 || la1.abs() > 85.0 {
+        return Err(bad("--area", "latitudes must be finite and within ±85°"));
+    }
+    if !(la1 > la0 && lo1 > lo0) {
+        return Err(bad(
+            "--area",
+            format!("give the south-west corner first, then the north-east: got {la0},{lo0} then {la1},{lo1}"),
+        ));
+    }
+    if !(o.resolution_m.is_finite() && (5.0..=2000.0).contains(&o.resolution_m)) {
+        return Err(bad(
+            "--resolution",
+            format!("{} m is outside 5..2000 m", o.resolution_m),
+        ));
+    }
+    if o.uavs == 0 || o.uavs > 16 {
+        return Err(bad("--uavs", format!("{} UAVs: give 1 to 16", o.uavs)));
+    }
+    if !(o.uav_speed.is_finite() && o.uav_speed > 0.0 && o.uav_speed <= 40.0) {
+        return Err(bad(
+            "--uav-speed",
+            format!("{} m/s is outside (0, 40] m/s", o.uav_speed),
+        ));
+    }
+    if !(o.duration_s.is_finite() && (60.0..=86_400.0).contains(&o.duration_s)) {
+        return Err(bad(
+            "--duration",
+            format!("{} s is outside 60..86400 s", o.duration_s),
+        ));
+    }
+    if !(o.leak_guess.is_finite() && o.leak_guess > 0.0) {
+        return Err(bad(
+            "--leak-guess",
+            format!("{} g/s must be positive", o.leak_guess),
+        ));
+    }
+    Ok(())
+}
+
+/// `path` as the scenario file should name it: relative to the scenario's folder when
+/// it lies below it, else absolute.
+fn relative_to(path: &Path, dir: &Path) -> String {
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let (p, d) = (abs(path), abs(dir));
+    p.strip_prefix(&d)
+        .map(Path::to_path_buf)
+        .unwrap_or(p)
+        .display()
+        .to_string()
+}
+
+/// The grid and the planner's `γ_xy` for an area of `w × h_m` metres at spacing `h`.
+fn size_grid(w: f64, hgt: f64, h: f64) -> Result<(Grid, usize), AppError> {
+    let interior = |len: f64| ((len / h) - 1.0).ceil().max(2.0) as usize;
+    let (nx0, ny0) = (interior(w), interior(hgt));
+    let mut gamma = (AREA_M / h).round().max(1.0) as usize;
+    gamma = gamma
+        .max(nx0.div_ceil(MAX_AREAS_PER_SIDE))
+        .max(ny0.div_ceil(MAX_AREAS_PER_SIDE));
+    let (nx, ny) = (nx0.div_ceil(gamma) * gamma, ny0.div_ceil(gamma) * gamma);
+    if nx * ny > MAX_STATES {
+        let h_min = (w.max(hgt) / (MAX_STATES as f64).sqrt()).ceil();
+        return Err(bad(
+            "--resolution",
+            format!(
+                "{nx} × {ny} = {} nodes at {h} m exceed the {MAX_STATES} this machine's \
+                 memory is sized for (BENCHMARKS.md): use --resolution {h_min} or more, \
+                 or a smaller --area",
+                nx * ny
+            ),
+        ));
+    }
+    Ok((Grid::new(nx, ny, h), gamma))
+}
+
+/// Write the scenario of the module docs; nothing is written if it would not load.
+pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
+    check_options(o)?;
+    let [la0, lo0, la1, lo1] = o.area;
+    let frame = LocalFrame::new(la0, lo0, 0.0);
+    let ne = frame.to_local(la1, lo1);
+    let (grid, gamma) = size_grid(ne[0], ne[1], o.resolution_m)?;
+    let side = (grid.nx + 1) as f64 * grid.h;
+    let side_y = (grid.ny + 1) as f64 * grid.h;
+
+    // The current: area and clock.
+    let ext = current_extent(&o.current).map_err(|e| bad("--current", e))?;
+    let (nla, nlo) = frame.to_geodetic([side, side_y]);
+    if la0 < ext.lat.0 || nla > ext.lat.1 || lo0 < ext.lon.0 || nlo > ext.lon.1 {
+        return Err(bad(
+            "--current",
+            format!(
+                "{} covers latitudes {:.4}..{:.4} and longitudes {:.4}..{:.4}, but the \
+                 grid spans {la0:.4}..{nla:.4} N, {lo0:.4}..{nlo:.4} E: choose an --area \
+                 inside the forecast, or a forecast that covers it",
+                o.current.display(),
+                ext.lat.0,
+                ext.lat.1,
+                ext.lon.0,
+                ext.lon.1
+            ),
+        ));
+    }
+    let first = Epoch {
+        unix_seconds: ext.time_unix.0,
+    };
+    let epoch = match &o.start {
+        Some(s) => parse_time("--start", s)?,
+        None => first,
+    };
+    let t_start = match &o.incident {
+        Some(s) => {
+            let t = parse_time("--incident", s)?.unix_seconds - epoch.unix_seconds;
+            if t > 0.0 {
+                return Err(bad(
+                    "--incident",
+                    "is after the start: the leaks begin before estimation does, or at it",
+                ));
+            }
+            t
+        }
+        None => 0.0,
+    };
+    let t_end = o.duration_s;
+    let (f0, f1) = (
+        epoch.scenario_seconds(ext.time_unix.0),
+        epoch.scenario_seconds(ext.time_unix.1),
+    );
+    if t_start < f0 - 1e-6 {
+        return Err(bad(
+            if o.incident.is_some() { "--incident" } else { "--start" },
+            format!(
+                "the current begins at {}, {:.0} s after the {} ({}): start later or get an earlier forecast",
+                first.to_iso8601(),
+                f0 - t_start,
+                if o.incident.is_some() { "incident" } else { "start" },
+                Epoch { unix_seconds: epoch.unix_seconds + t_start }.to_iso8601()
+            ),
+        ));
+    }
+    if t_end > f1 + 1e-6 {
+        return Err(bad(
+            "--duration",
+            format!(
+                "the current ends at {}, {:.0} s before the run would: use --duration {:.0} or less, or a longer forecast",
+                Epoch { unix_seconds: ext.time_unix.1 }.to_iso8601(),
+                t_end - f1,
+                f1.max(0.0)
+            ),
+        ));
+    }
+    let forcing = read_current(
+        &o.current,
+        &ForcingRequest {
+            frame: &frame,
+            epoch,
+            grid,
+            spacing: None,
+            window: [t_start, t_end],
+            fill: FillPolicy::Error,
+        },
+    )
+    .map_err(|e| bad("--current", e))?;
+    let (bound, _) = cfl_dt_max_over(
+        Advection::Tvd,
+        &grid,
+        &forcing.flow,
+        DIFFUSION,
+        (t_start, t_end),
+        32,
+    );
+    let dt = if bound.is_finite() {
+        // Half the bound, rounded down to a tenth of a second (at most 1 s).
+        ((0.5 * bound).min(1.0) * 10.0).floor().max(1.0) / 10.0
+    } else {
+        1.0
+    };
+
+    // The ships that cross the area.
+    let mmsis = list_mmsis(&o.ais).map_err(|e| bad("--ais", e))?;
+    let inside = |p: [f64; 2]| p[0] > 0.0 && p[1] > 0.0 && p[0] < side && p[1] < side_y;
+    let mut sources = Vec::new();
+    for &mmsi in &mmsis {
+        let q = AisQuery {
+            mmsi,
+            frame: &frame,
+            epoch,
+            numeric_time: NumericTime::UnixSeconds,
+        };
+        let tr = read_ais_track(&o.ais, &q).map_err(|e| bad("--ais", e))?;
+        let n = ((t_end - t_start) / TRACK_SAMPLE_S).ceil() as usize;
+        if (0..=n).any(|k| inside(tr.track.position(t_start + k as f64 * TRACK_SAMPLE_S))) {
+            sources.push(mmsi);
+        }
+    }
+    if sources.is_empty() {
+        return Err(bad(
+            "--ais",
+            format!(
+                "no ship of {} is inside the area between {} and t = {t_end} s (MMSIs in the file: {}): check the area, the start, or the file",
+                o.ais.display(),
+                Epoch { unix_seconds: epoch.unix_seconds + t_start }.to_iso8601(),
+                mmsis.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
+
+    // The launch point and the UAVs' starts, 20 m apart along x.
+    let launch = frame.to_local(o.launch[0], o.launch[1]);
+    let spread = 20.0 * (o.uavs - 1) as f64;
+    if !(launch[0] > grid.h
+        && launch[1] > grid.h
+        && launch[0] + spread < side - grid.h
+        && launch[1] < side_y - grid.h)
+    {
+        return Err(bad(
+            "--launch",
+            format!(
+                "{},{} is {:.0} m east, {:.0} m north of the area's south-west corner: it must lie inside the area ({side:.0} m × {side_y:.0} m, one node from its edge, with {spread:.0} m for the UAVs side by side)",
+                o.launch[0], o.launch[1], launch[0], launch[1]
+            ),
+        ));
+    }
+
+    // Planner timing.
+    let d_xy = gamma as f64 * grid.h;
+    let dt_plan = ((d_xy / o.uav_speed) * 2.0).round().max(1.0) / 2.0;
+    let steps = ((0.4 * side.max(side_y) / d_xy).round() as usize).clamp(4, 10);
+    let out_dir = o
+        .out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let text = scenario_text(&Text {
+        o,
+        grid,
+        gamma,
+        epoch,
+        t_start,
+        t_end,
+        dt,
+        bound,
+        dt_plan,
+        steps,
+        sources: &sources,
+        launch,
+        current: relative_to(&o.current, out_dir),
+        ais: relative_to(&o.ais, out_dir),
+    });
+    // Load it as `run` will, from a temporary file beside the output.
+    super::ensure_dir(out_dir)?;
+    let tmp = crate::io::temp_path(&o.out);
+    write_atomic(&tmp, text.as_bytes()).map_err(AppError::io(&tmp))?;
+    let loaded = Scenario::load(&tmp);
+    let _ = std::fs::remove_file(&tmp);
+    loaded.map_err(|e| {
+        AppError::Invalid(format!(
+            "init made a scenario that does not load (please report it): {e}"
+        ))
+    })?;
+    write_atomic(&o.out, text.as_bytes()).map_err(AppError::io(&o.out))?;
+    Ok(InitReport {
+        grid,
+        sources,
+        dt_plan,
+        steps,
+        dt,
+    })
+}
+
+struct Text<'a> {
+    o: &'a InitOptions,
+    grid: Grid,
+    gamma: usize,
+    epoch: Epoch,
+    t_start: f64,
+    t_end: f64,
+    dt: f64,
+    bound: f64,
+    dt_plan: f64,
+    steps: usize,
+    sources: &'a [u64],
+    launch: [f64; 2],
+    current: String,
+    ais: String,
+}
+
+fn scenario_text(x: &Text) -> String {
+    let o = x.o;
+    let g = x.grid;
+    let (w, hgt) = ((g.nx + 1) as f64 * g.h, (g.ny + 1) as f64 * g.h);
+    let d_xy = x.gamma as f64 * g.h;
+    let mut s = String::new();
+    let [la0, lo0, la1, lo1] = o.area;
+    let _ = writeln!(
+        s,
+        "# Written by `spillsense init` for the area {la0},{lo0} to {la1},{lo1} (SW, NE; degrees\n\
+         # WGS84). Every value is derived from the inputs by the rule beside it; edit freely.\n\
+         name = \"incident\"\n\
+         description = \"{} ship(s), {} UAV(s), {:.1} km x {:.1} km from {}\"\n",
+        x.sources.len(),
+        o.uavs,
+        w / 1000.0,
+        hgt / 1000.0,
+        x.epoch.to_iso8601()
+    );
+    let _ = writeln!(
+        s,
+        "[geo]\n\
+         origin = [{la0}, {lo0}]   # [lat, lon] of grid (0, 0): the area's south-west corner\n\
+         rotation_deg = 0.0        # x east, y north\n\
+         start_time = \"{}\"   # t = 0: {}\n",
+        x.epoch.to_iso8601(),
+        if o.start.is_some() {
+            "--start"
+        } else {
+            "the current's first time"
+        }
+    );
+    let _ = writeln!(
+        s,
+        "[grid]   # (N + 1) h covers the area; N a multiple of costmap.gamma_xy\n\
+         nx = {}\nny = {}\nh = {:?}          # m (--resolution); domain [0, {w}] m x [0, {hgt}] m\n",
+        g.nx, g.ny, g.h
+    );
+    let _ = writeln!(
+        s,
+        "[process]   # the simulated truth of run/compare (live reads the sensors instead)\n\
+         diffusion = {DIFFUSION:?}        # m^2/s: a coastal sea's sub-grid mixing\n\
+         t_start = {:.1}           # s: {}\n\
+         t_end = {:.1}            # s (--duration)\n\
+         dt = {:?}                 # s: half the TVD positivity bound {:.1} s for this current, at most 1 s\n\
+         advection = \"tvd\"        # flux-limited, positive: no negative oil on a real grid\n\
+         source_scaling = \"per_area\"   # c in g/m^2\n\
+         snapshot_times = [0.0, {:.1}, {:.1}]\n\
+         current = {{ kind = \"netcdf\", file = \"{}\" }}\n\n\
+         [process.boundary]   # open sea: clean water flows in, oil flows out\n\
+         west = {{ kind = \"dirichlet\", value = 0.0 }}\n\
+         east = {{ kind = \"dirichlet\", value = 0.0 }}\n\
+         south = {{ kind = \"dirichlet\", value = 0.0 }}\n\
+         north = {{ kind = \"dirichlet\", value = 0.0 }}\n",
+        x.t_start,
+        if o.incident.is_some() { "the incident (--incident): the leaks began then" } else { "no --incident: the leaks begin at t = 0" },
+        x.t_end,
+        x.dt,
+        x.bound,
+        0.5 * x.t_end,
+        x.t_end,
+        x.current
+    );
+    for (i, m) in x.sources.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "[[sources]]   # MMSI {m}: inside the area during the run\n\
+             name = \"MMSI {m}\"\n\
+             leak_rate = {:?}   # g/s, UNKNOWN: theta_{} is what the estimate learns; this value is\n\
+             \x20                  # only run/compare's simulated truth (--leak-guess)\n\
+             track = {{ kind = \"ais\", file = \"{}\", mmsi = {m} }}\n",
+            o.leak_guess,
+            i + 1,
+            x.ais
+        );
+    }
+    let _ = writeln!(
+        s,
+        "[sensing]   # an IR/UV scanner: RESULTS.md measures these on response_5km.toml\n\
+         model = \"four_row\"\n\
+         noise_std = 0.01       # g/m^2: the floor on clean water\n\
+         noise_relative = 0.1   # 10 % of the reading\n\
+         dropout = 0.05         # 5 % of the samples lost\n\
+         seed = 1\n"
+    );
+    let leak = if o.incident.is_some() {
+        format!(
+            "leak_start = {:.1}       # s: the incident; the oil at t = 0 is Psi(0) theta\n",
+            x.t_start
+        )
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        s,
+        "[observer]   # the scale-invariant Kalman leak-rate estimate, noise in physical units\n\
+         theta_update = \"kalman\"\n\
+         p3_initial = 0.01         # (g/m^2)^2: z(0) known to 0.1 g/m^2\n\
+         model_error = 0.01        # g/m^2 per sqrt(s): what the forecast's errors add\n\
+         theta_prior_std = {:.1}   # g/s: twice the guess, so the prior does not decide\n\
+         {leak}\
+         dt = {:?}                  # s: as process.dt\n",
+        2.0 * o.leak_guess,
+        x.dt
+    );
+    let _ = writeln!(
+        s,
+        "[costmap]\n\
+         gamma_xy = {}             # D_xy = {d_xy} m: about {AREA_M} m, at most {MAX_AREAS_PER_SIDE} areas a side\n\
+         dt_plan = {:?}          # s: D_t = D_xy / {} m/s (--uav-speed), one area per D_t\n\
+         steps = {}                # N_H: 40 % of the area's larger side ahead (4..10)\n\
+         t_past = {:?}           # s: T_H = N_H D_t\n\
+         quadrature_dt = {:?}     # s: D_t / 10\n\
+         reference = \"past_start\"\n\
+         prior_theta_variance = {:.1}   # (g/s)^2: observer.theta_prior_std^2\n\
+         measure = \"theta_trace_log_det\"\n\
+         blend_weight = 0.5\n",
+        x.gamma,
+        x.dt_plan,
+        o.uav_speed,
+        x.steps,
+        x.steps as f64 * x.dt_plan,
+        x.dt_plan / 10.0,
+        (2.0 * o.leak_guess).powi(2)
+    );
+    let _ = writeln!(
+        s,
+        "[planner]\n\
+         backend = \"fleet\"\n\
+         time_limit_s = 2.0\n\n\
+         [vehicle]   # Table I\n\
+         mass = [30.0, 30.0]\n\
+         damping = [1.0, 1.0]\n\
+         k_pro = [1.3159, 1.3159]\n\
+         k_der = [6.2835, 6.2835]\n\
+         lambda = [0.001, 0.001]\n\
+         max_speed = {:.1}\n",
+        (2.0 * o.uav_speed).max(20.0)
+    );
+    for i in 0..o.uavs {
+        let _ = writeln!(
+            s,
+            "[[uavs]]   # at the launch point (--launch), 20 m apart\n\
+             q0 = [{:.1}, {:.1}]\n\
+             r0 = [0.0, 0.0]\n",
+            x.launch[0] + 20.0 * i as f64,
+            x.launch[1]
+        );
+    }
+    let _ = writeln!(
+        s,
+        "[mission]\n\
+         altitude_m = 50.0\n\
+         speed_m_s = {:?}\n\
+         acceptance_radius_m = 10.0\n\n\
+         [strategies]\n\
+         run = [\"adaptive\", \"lawnmower\", \"random_cost\"]\n\
+         record_dt = 5.0\n\n\
+         [strategies.lawnmower]   # lanes one planner area apart\n\
+         lane_spacing = {d_xy:?}\n\
+         speed = {:?}\n\
+         margin = {:?}\n",
+        o.uav_speed,
+        o.uav_speed,
+        0.5 * d_xy
+    );
+    let _ = writeln!(
+        s,
+        "[live]   # the fleet through one telemetry radio or router (one UDP port, told apart\n\
+         \x20        # by system id); real autopilots' clocks from SYSTEM_TIME\n\
+         gcs_system_id = 255\n\
+         assimilation_lag_s = 1.0\n\
+         min_reading = 0.0\n\
+         clock = \"system_time\"\n"
+    );
+    for i in 0..o.uavs {
+        let _ = writeln!(
+            s,
+            "[[live.vehicles]]\n\
+             connection = \"udpin:127.0.0.1:14550\"   # a router (mavlink-router, MAVProxy) forwards the radio here\n\
+             system_id = {}\n\
+             sensor = \"OIL\"\n\
+             command = \"mission\"\n\
+             timeout_s = 3.0\n",
+            i + 1
+        );
+    }
+    s
+}
