@@ -249,6 +249,51 @@ fn meta_state_and_series_serve_what_the_run_wrote() {
     }
 }
 
+/// `GET /api/snapshot.png`: a PNG of the figures' heat-map size (760 × 640) that shows
+/// the field (many colours), and another picture at another time.
+#[test]
+fn a_snapshot_is_a_png_of_the_view_at_its_time() {
+    let h = spawn(run_dir().to_path_buf(), settings()).unwrap();
+    let png = |q: &str| {
+        let mut r = agent()
+            .get(format!("{}api/snapshot.png?{q}", h.url()))
+            .call()
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 200, "{q}");
+        let ct = r
+            .headers()
+            .get("content-type")
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_string();
+        assert_eq!(ct, "image/png", "{q}");
+        let bytes = r.body_mut().read_to_vec().unwrap();
+        image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
+            .unwrap_or_else(|e| panic!("{q}: not a PNG: {e}"))
+            .to_rgb8()
+    };
+    let end = png("strategy=adaptive&field=estimate");
+    assert_eq!(end.dimensions(), (760, 640));
+    let colours: std::collections::HashSet<[u8; 3]> = end.pixels().map(|p| p.0).collect();
+    assert!(
+        colours.len() > 50,
+        "{} colours: a flat picture",
+        colours.len()
+    );
+    let early = png(&format!(
+        "strategy=adaptive&field=estimate&t={}",
+        T_END / 2.0
+    ));
+    assert_ne!(
+        early.as_raw(),
+        end.as_raw(),
+        "the picture does not follow t"
+    );
+    // The truth's fields of a simulated run are there too.
+    png("strategy=static&field=chi3");
+}
+
 #[test]
 fn bad_requests_get_4xx_with_a_message() {
     let h = spawn(run_dir().to_path_buf(), settings()).unwrap();
@@ -264,6 +309,9 @@ fn bad_requests_get_4xx_with_a_message() {
         ("api/series?strategy=../static", 404, "unknown strategy"),
         ("api/meta?strategy=", 404, "unknown strategy"),
         ("api/coastline", 404, "no coastline"),
+        ("api/snapshot.png?field=nope", 400, "unknown field `nope`"),
+        ("api/snapshot.png?t=1e9", 404, "unknown time"),
+        ("api/snapshot.png?strategy=nope", 404, "unknown strategy"),
         ("api/nothing", 404, "no such page"),
     ] {
         let (st, body) = get(&format!("{base}{q}"));

@@ -79,6 +79,25 @@ pub fn to_svg(fig: &impl Figure) -> Result<String, String> {
     Ok(text)
 }
 
+/// The figure encoded as PNG, in memory (the map's `/api/snapshot.png`).
+pub fn to_png(fig: &impl Figure) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder;
+    super::register_fonts();
+    let layout = fig.layout();
+    let (w, h) = fig.size();
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+    paint(
+        fig,
+        &layout,
+        BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(),
+    )?;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| format!("PNG encoding: {e}"))?;
+    Ok(png)
+}
+
 /// Write `fig` to `path` (`.svg`: SVG, else PNG), atomically.
 pub fn render(fig: &impl Figure, path: &Path) -> Result<(), String> {
     let svg = path.extension().and_then(|e| e.to_str()) == Some("svg");

@@ -29,7 +29,7 @@ impl IntoResponse for ApiError {
     }
 }
 
-fn bad_query(r: QueryRejection) -> ApiError {
+pub(crate) fn bad_query(r: QueryRejection) -> ApiError {
     ApiError(
         StatusCode::BAD_REQUEST,
         format!("malformed query: {}", r.body_text()),
@@ -51,7 +51,10 @@ pub struct StateQuery {
     pub t: Option<f64>,
 }
 
-fn pick<'a>(data: &'a RunData, name: Option<&str>) -> Result<&'a StrategyData, ApiError> {
+pub(crate) fn pick<'a>(
+    data: &'a RunData,
+    name: Option<&str>,
+) -> Result<&'a StrategyData, ApiError> {
     let names = || {
         data.strategies
             .iter()
@@ -141,18 +144,13 @@ pub async fn meta(
 }
 
 /// The index of the last entry of sorted `ts` at or before `t`.
-fn at_or_before(ts: &[f64], t: f64) -> Option<usize> {
+pub(crate) fn at_or_before(ts: &[f64], t: f64) -> Option<usize> {
     ts.partition_point(|&x| x <= t + 1e-9).checked_sub(1)
 }
 
-/// `/api/state`: the map at time `t` (the newest record without `t`).
-pub async fn state(
-    State(sh): State<Arc<Shared>>,
-    q: Result<Query<StateQuery>, QueryRejection>,
-) -> Result<Json<Value>, ApiError> {
-    let Query(q) = q.map_err(bad_query)?;
-    let data = sh.data();
-    let s = pick(&data, q.strategy.as_deref())?;
+/// The index of the record shown at the requested `t` (the newest without one): the
+/// last record at or before it; a time outside the recorded span is refused.
+pub(crate) fn record_index(s: &StrategyData, t: Option<f64>) -> Result<usize, ApiError> {
     let ts = &s.series.t;
     let (Some(&t0), Some(&t1)) = (ts.first(), ts.last()) else {
         return Err(ApiError(
@@ -160,7 +158,7 @@ pub async fn state(
             format!("strategy `{}` has no records yet", s.name),
         ));
     };
-    let t = match q.t {
+    let t = match t {
         None => t1,
         Some(t) if !t.is_finite() => {
             return Err(ApiError(
@@ -179,7 +177,19 @@ pub async fn state(
         }
         Some(t) => t.clamp(t0, t1),
     };
-    let k = at_or_before(ts, t).unwrap_or(0);
+    Ok(at_or_before(ts, t).unwrap_or(0))
+}
+
+/// `/api/state`: the map at time `t` (the newest record without `t`).
+pub async fn state(
+    State(sh): State<Arc<Shared>>,
+    q: Result<Query<StateQuery>, QueryRejection>,
+) -> Result<Json<Value>, ApiError> {
+    let Query(q) = q.map_err(bad_query)?;
+    let data = sh.data();
+    let s = pick(&data, q.strategy.as_deref())?;
+    let ts = &s.series.t;
+    let k = record_index(s, q.t)?;
     let frame = frame_of(s);
     let uavs: Vec<Value> = s
         .series

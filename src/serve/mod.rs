@@ -16,6 +16,7 @@ mod assets;
 mod events;
 mod map;
 mod run_dir;
+mod snapshot;
 
 pub use map::{coastline_lines, graticule, Graticule, Gridline};
 pub use run_dir::{load, PlanRow, RunData, Series, StrategyData};
@@ -167,6 +168,7 @@ fn router(sh: Arc<Shared>) -> Router {
         .route("/api/state", get(api::state))
         .route("/api/series", get(api::series))
         .route("/api/coastline", get(api::coastline))
+        .route("/api/snapshot.png", get(snapshot::snapshot))
         .route("/api/events", get(events::events))
         .fallback(api::not_found)
         .with_state(sh)

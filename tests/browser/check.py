@@ -8,8 +8,11 @@ Checks (each failure exits 1 with the reason):
   2. the number of UAV markers equals N (the scenario's [[uavs]] count);
   3. moving the slider changes the state shown (the clock, the UAV markers and the
      heat-map pixels);
-  4. the θ̂ chart has as many points per source as timeseries.csv has rows.
-Then it saves a screenshot of the page.
+  4. the θ̂ chart has as many points per source as timeseries.csv has rows;
+  5. at 1366 × 768 and 1920 × 1080 the three charts lie beside the map (to its right,
+     their left and right edges inside the viewport), and at 900 px below it;
+  6. no colour-bar label starts with a dash (it would read as a minus sign).
+Then it saves a screenshot of the page (and one per width, beside it).
 """
 import csv
 import hashlib
@@ -112,6 +115,34 @@ def main():
         print(f"θ̂ chart: points per source {counts}; timeseries.csv rows {rows}")
         if not counts or any(c != rows for c in counts):
             fail(f"the θ̂ chart has {counts} points per source, timeseries.csv {rows} rows")
+        labels = driver.execute_script(
+            "return Array.from(document.querySelectorAll('#colorbar-ticks span')).map(s => s.textContent)")
+        print(f"colour-bar labels: {labels}")
+        if not labels or any(l.startswith("–") or l.startswith("- ") for l in labels):
+            fail(f"colour-bar labels with a leading dash: {labels}")
+        for (w, h, beside) in [(1366, 768, True), (1920, 1080, True), (900, 900, False)]:
+            driver.set_window_size(w, h)
+            wait_for(driver, f"return window.innerWidth <= {w} && window.innerWidth > {w} - 40", f"the window to be {w} px wide")
+            time.sleep(0.3)
+            geo = driver.execute_script("""
+              const r = e => e.getBoundingClientRect();
+              const map = r(document.getElementById('map-panel'));
+              const charts = ['chart-theta', 'chart-errors', 'chart-plans'].map(id => r(document.getElementById(id)));
+              return [window.innerWidth, map.left, map.right, map.bottom,
+                      charts.map(c => [c.left, c.right, c.top, c.width])];
+            """)
+            vw, _, map_right, map_bottom, charts = geo
+            print(f"{w} x {h}: viewport {vw} px, map right edge {map_right:.0f}, charts (left, right, top, width) {[[round(v) for v in c] for c in charts]}")
+            for (left, right, top, width) in charts:
+                if beside:
+                    if not (left >= map_right - 1 and right <= vw + 0.5 and width >= 300):
+                        fail(f"at {w} x {h} a chart is not beside the map inside the viewport: left {left}, right {right}, viewport {vw}, map right {map_right}")
+                elif not top >= map_bottom - 1:
+                    fail(f"at {w} x {h} the charts are not stacked below the map: top {top}, map bottom {map_bottom}")
+            side = str(pathlib.Path(shot).with_name(f"{pathlib.Path(shot).stem}-{w}x{h}.png"))
+            pathlib.Path(side).parent.mkdir(parents=True, exist_ok=True)
+            driver.save_screenshot(side)
+        driver.set_window_size(1480, 1130)
         time.sleep(0.3)
         pathlib.Path(shot).parent.mkdir(parents=True, exist_ok=True)
         if not driver.save_screenshot(shot):
@@ -119,7 +150,7 @@ def main():
         print(f"screenshot: {shot}")
     finally:
         driver.quit()
-    print("browser test passed: 4 checks")
+    print("browser test passed: 6 checks")
 
 
 if __name__ == "__main__":

@@ -35,10 +35,18 @@ function geometry() {
   return { lx, ly, s, X: x => pad + x * s, Y: y => H - pad - y * s, pad, W, H };
 }
 
+// χ₃ is signed by definition: a diverging scale about 0. The concentrations (ĉ, c) and
+// the standard error are non-negative quantities: a sequential scale from 0, and the
+// negative values a scheme can undershoot to (the central scheme's ĉ) in one distinct
+// colour named "below 0" beside the bar. A diverging scale would give those artefacts
+// the visual weight of oil; the darkest colour of the sequential scale would read as
+// "less than clean water". Values within 1 % of the maximum below 0 (the noise of a
+// filter's update on clean water) are drawn as 0.
+const BELOW_ZERO = [215, 48, 160], BELOW_ZERO_TOL = 0.01;
 function fieldRange(values) {
   let lo = Math.min(...values), hi = Math.max(...values);
   if (ui.field === "chi3") { const a = Math.max(Math.abs(lo), Math.abs(hi)) || 1; return [-a, a]; }
-  lo = Math.min(0, lo);
+  lo = 0;
   if (!(hi > lo)) hi = lo + 1;
   return [lo, hi];
 }
@@ -51,6 +59,7 @@ function drawField(values) {
   ctx.clearRect(0, 0, cv.width, cv.height);
   if (!values) return;
   const [lo, hi] = fieldRange(values), map = ui.field === "chi3" ? DIVERGING : VIRIDIS;
+  const cut = ui.field === "chi3" ? -Infinity : lo - BELOW_ZERO_TOL * (hi - lo);
   const x0 = Math.round(g.X(0)), x1 = Math.round(g.X(g.lx)), y0 = Math.round(g.Y(g.ly)), y1 = Math.round(g.Y(0));
   const img = ctx.createImageData(x1 - x0, y1 - y0);
   for (let py = 0; py < y1 - y0; py++) {
@@ -61,12 +70,15 @@ function drawField(values) {
       const fm = Math.min(nx - 1, Math.max(0, x / h - 1)), m0 = Math.min(nx - 2, Math.floor(fm)), wm = fm - m0;
       const v = (1 - wm) * (1 - wn) * values[n0 * nx + m0] + wm * (1 - wn) * values[n0 * nx + m0 + 1]
         + (1 - wm) * wn * values[(n0 + 1) * nx + m0] + wm * wn * values[(n0 + 1) * nx + m0 + 1];
-      const c = colour(map, (v - lo) / (hi - lo)), o = 4 * (py * (x1 - x0) + px);
+      const c = v < cut ? BELOW_ZERO : colour(map, (v - lo) / (hi - lo)), o = 4 * (py * (x1 - x0) + px);
       img.data[o] = c[0]; img.data[o + 1] = c[1]; img.data[o + 2] = c[2]; img.data[o + 3] = 255;
     }
   }
   ctx.putImageData(img, x0, y0);
   drawColourBar(lo, hi, map);
+  const below = values.some(v => v < cut);
+  $("below-zero").style.display = below ? "block" : "none";
+  $("below-zero").firstChild.style.background = `rgb(${BELOW_ZERO.join(",")})`;
 }
 
 function drawColourBar(lo, hi, map) {
@@ -83,7 +95,7 @@ function drawColourBar(lo, hi, map) {
   for (const v of niceTicks(lo, hi, 5)) {
     const sp = document.createElement("span");
     sp.style.top = `${(1 - (v - lo) / (hi - lo)) * cb.clientHeight}px`;
-    sp.textContent = "– " + fmt(v);
+    sp.textContent = fmt(v);
     ticks.appendChild(sp);
   }
 }
@@ -181,6 +193,9 @@ function drawState() {
   drawOverlay();
   $("clock").textContent = clockText(st.t);
   $("clock").dataset.t = st.t;
+  const q = new URLSearchParams({ strategy: ui.strategy, t: st.t, field: ui.field });
+  $("snapshot").href = `/api/snapshot.png?${q}`;
+  $("snapshot").download = `spillsense-${ui.strategy}-${ui.field}-t${st.t}.png`;
   for (const c of ui.charts) c.setCursor(st.t);
   const rows = [`<tr><th>UAV</th><th>x, y (m)</th>${ui.meta.geo ? "<th>lat, lon</th>" : ""}<th>next area</th></tr>`];
   st.uavs.forEach((u, i) => {
