@@ -56,9 +56,8 @@ enum Command {
         /// across replans); one per UAV in `--start` order, or none.
         #[arg(long = "previous", value_parser = planning::parse_area)]
         previous: Vec<(usize, usize)>,
-        /// fleet | highs | microlp | exact
-        #[arg(long, default_value = "fleet")]
-        backend: String,
+        #[arg(long, value_enum, default_value_t = Backend::Fleet)]
+        backend: Backend,
         /// Solver time limit, s.
         #[arg(long, default_value_t = PlannerSettings::default().time_limit_s)]
         time_limit: f64,
@@ -231,9 +230,8 @@ enum Command {
     /// Run one strategy, same output layout as `compare`.
     Run {
         scenario: PathBuf,
-        /// adaptive | static | circular | lawnmower | random_cost
-        #[arg(long)]
-        strategy: String,
+        #[arg(long, value_enum)]
+        strategy: StrategyKind,
         #[arg(long)]
         out: PathBuf,
         /// Also write every cost map (CSV and a PNG per future step).
@@ -351,17 +349,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             no_fly,
         } => {
             let mut settings = PlannerSettings::default();
-            settings.backend = match backend.as_str() {
-                "fleet" => Backend::Fleet,
-                "highs" => Backend::Highs,
-                "microlp" => Backend::Microlp,
-                "exact" => Backend::Exact,
-                other => {
-                    return Err(app::AppError::Invalid(format!(
-                        "--backend `{other}`: expected fleet, highs, microlp or exact"
-                    )))
-                }
-            };
+            settings.backend = backend;
             settings.time_limit_s = time_limit;
             settings.mip_rel_gap = gap;
             settings.hover = hover;
@@ -615,7 +603,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
         } => {
             let mut s = Scenario::load(&scenario)?;
             s.strategies.write_cost_maps |= cost_maps;
-            let k = kinds(&[strategy], &s)?;
+            let k = [strategy];
             let t = std::time::Instant::now();
             let runs = if s.geo.is_some() {
                 // Georeferenced: also CF NetCDF estimates and tracks, and the missions.

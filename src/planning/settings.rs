@@ -5,8 +5,9 @@ use serde::{Deserialize, Serialize};
 use crate::costmap::Area;
 
 /// Which algorithm solves (42).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum Backend {
     /// The exact fleet planner ([`super::FleetPlanner`]): Lagrangian bound and branch
     /// and bound over conflicts, for any number of UAVs. The default.
