@@ -1333,3 +1333,66 @@ fn a_clock_never_learnt_stops_holding_the_observer_after_its_wait() {
     );
     assert!(session.counters.get("held_for_clock") >= 200);
 }
+
+/// Live at real size writes what is new, not everything again: `fields.json` (every
+/// frame of `n` values) is rewritten only when a frame was added (every `D_t`) and at
+/// the end, and `estimate.csv` grows by whole appended rows that end with exactly the
+/// rows `replay` writes at once (checked byte for byte by the replay).
+#[test]
+fn large_files_are_written_when_they_change_and_rows_appended() {
+    let s = short("", "mission");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: 1.0, // writes every 0.5 s of vehicle time, frames every D_t = 5 s
+        t_stop: Some(s.process.t_end),
+        ..Default::default()
+    };
+    let n = s.grid().n_states();
+    let mut ls = Lockstep::new(&s, &opts, &LiveOptions::default(), &out).unwrap();
+    let (mut writes, mut fields_versions) = (0, Vec::<String>::new());
+    let mut rows_seen = Vec::new();
+    loop {
+        let r = ls.step().unwrap();
+        if r.wrote {
+            writes += 1;
+            let f = std::fs::read_to_string(out.join("live/fields.json")).unwrap();
+            if fields_versions.last() != Some(&f) {
+                fields_versions.push(f);
+            }
+            let e = std::fs::read_to_string(out.join("live/estimate.csv")).unwrap();
+            assert!(e.ends_with('\n'), "estimate.csv ends inside a row");
+            for (k, line) in e.lines().enumerate() {
+                assert_eq!(
+                    line.split(',').count(),
+                    n + 1,
+                    "row {k} of estimate.csv is cut"
+                );
+            }
+            rows_seen.push(e.lines().count());
+        }
+        if r.done {
+            break;
+        }
+    }
+    ls.finish().unwrap();
+    let frames: Vec<usize> = fields_versions
+        .iter()
+        .map(|f| {
+            serde_json::from_str::<serde_json::Value>(f).unwrap()["frames"]
+                .as_array()
+                .unwrap()
+                .len()
+        })
+        .collect();
+    println!("{writes} writes; fields.json written {} times with {frames:?} frames; estimate.csv rows {rows_seen:?}", frames.len());
+    // One version of fields.json per frame count: no rewrite without a new frame.
+    assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
+    assert!(
+        writes > 2 * frames.len(),
+        "{writes} writes, {} fields.json versions",
+        frames.len()
+    );
+    assert!(rows_seen.windows(2).all(|w| w[1] >= w[0]), "{rows_seen:?}");
+    assert_replays_bit_identically(&out, &dir.path().join("replay"));
+}

@@ -240,7 +240,7 @@ impl LiveDriver {
     pub fn finish(mut self) -> Result<Session, String> {
         let wall_ms = self.session.now_ms;
         self.event(Event::End { wall_ms })?;
-        self.session.write_outputs(&self.out)?;
+        self.session.write_final_outputs(&self.out)?;
         Ok(self.session)
     }
 

@@ -8,8 +8,14 @@
 //! `counters.json` (refused input by kind, uploads, lost/rejoined), `fields.json` (the
 //! map's fields, [`crate::rundir::FieldsDoc`], without truth); `DIR/scenario.toml`.
 //! Every file is written atomically (temporary name, then rename), so a reader such as
-//! `spillsense serve` never sees half a file. Nothing in them depends on the wall clock
-//! except through logged event times, so `replay` writes the same bytes.
+//! `spillsense serve` never sees half a file, with one exception sized for a real area:
+//! `estimate.csv` (a row of `n` values every record step, about 120 kB a row on 10⁴
+//! nodes) is written whole once and then only appended to, whole rows at a time, and
+//! the rows already on disk are not kept in memory. The files whose size grows with `n`
+//! times the frames (`fields.json`, `estimate.nc`, `tracks.nc`) are rewritten only when
+//! a frame was added (every `D_t`) and at the end, not at every write. Nothing in them
+//! depends on the wall clock except through logged event times, so `replay` writes the
+//! same bytes.
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -32,6 +38,19 @@ pub struct Outputs {
     /// `fields.json` for `spillsense serve`: `ĉ` and `sqrt(diag P₃)` every `D_t`, θ̂'s
     /// standard deviation and the sources' positions every record step; no truth.
     pub fields: FieldsDoc,
+    /// What is on disk already (module docs).
+    pub written: Written,
+}
+
+/// What [`Session::write_outputs`] has written so far.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Written {
+    /// `estimate.csv` exists with its header; `estimate_csv` holds only newer rows.
+    pub estimate_csv: bool,
+    /// Field frames in the last `fields.json`, `estimate.nc`; `None` before the first.
+    pub frames: Option<usize>,
+    /// Whether the last write was the finished run's.
+    pub finished: bool,
 }
 
 impl Outputs {
@@ -56,6 +75,7 @@ impl Outputs {
             plans: "t,uav,status,source,areas\n".into(),
             uploads: "plan,uav,kind,outcome,wall_ms\n".into(),
             estimate_csv: est,
+            written: Written::default(),
             estimates,
             fields: {
                 let mut f = FieldLog::for_scenario(s).doc;
@@ -171,8 +191,14 @@ impl Session {
         self.dirty = true;
     }
 
-    /// Write the run directory `dir` (atomically, file by file).
-    pub fn write_outputs(&self, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    /// The last write of a run (or `replay`'s only one): every file, the large ones too.
+    pub fn write_final_outputs(&mut self, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        self.out.written.frames = None;
+        self.write_outputs(dir)
+    }
+
+    /// Write the run directory `dir` (atomically, file by file; module docs).
+    pub fn write_outputs(&mut self, dir: &Path) -> Result<Vec<PathBuf>, String> {
         let io = |p: &Path| {
             let p = p.to_path_buf();
             move |e: std::io::Error| format!("{}: {e}", p.display())
@@ -187,15 +213,36 @@ impl Session {
             ("timeseries.csv", &self.out.timeseries),
             ("plans.csv", &self.out.plans),
             ("uploads.csv", &self.out.uploads),
-            ("estimate.csv", &self.out.estimate_csv),
         ] {
             let p = sub.join(name);
             write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
             files.push(p);
         }
+        let p = sub.join("estimate.csv");
+        if !self.out.written.estimate_csv {
+            write_atomic(&p, self.out.estimate_csv.as_bytes()).map_err(io(&p))?;
+            self.out.written.estimate_csv = true;
+        } else if !self.out.estimate_csv.is_empty() {
+            use std::io::Write as _;
+            // Whole rows in one write, appended to the rows already there.
+            std::fs::OpenOptions::new()
+                .append(true)
+                .open(&p)
+                .and_then(|mut f| f.write_all(self.out.estimate_csv.as_bytes()))
+                .map_err(io(&p))?;
+        }
+        self.out.estimate_csv.clear();
+        files.push(p);
+        let frames = self.out.fields.frames.len();
+        let fresh = self.out.written.frames != Some(frames)
+            || (self.finished && !self.out.written.finished);
+        self.out.written.frames = Some(frames);
+        self.out.written.finished = self.finished;
         let p = sub.join("fields.json");
-        let text = serde_json::to_string(&self.out.fields).map_err(|e| e.to_string())?;
-        write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        if fresh {
+            let text = serde_json::to_string(&self.out.fields).map_err(|e| e.to_string())?;
+            write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        }
         files.push(p);
         let lost: Vec<bool> = self.vehicles.iter().map(|v| v.lost).collect();
         let delivered: Vec<Option<usize>> = self
@@ -220,7 +267,8 @@ impl Session {
         let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
         write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
         files.push(p);
-        if self.s.geo.as_ref().is_some_and(|g| g.start_time.is_some())
+        if fresh
+            && self.s.geo.as_ref().is_some_and(|g| g.start_time.is_some())
             && cfg!(feature = "netcdf")
             && !self.out.estimates.times.is_empty()
         {

@@ -50,7 +50,7 @@ pub fn replay(log: &Path, out: &Path) -> Result<ReplayReport, String> {
             events += 1;
         }
     }
-    session.write_outputs(out)?;
+    session.write_final_outputs(out)?;
     let (diverged, reused) = {
         let o = session.oracle.lock().unwrap_or_else(|e| e.into_inner());
         (o.diverged.clone(), o.reused)
