@@ -7,6 +7,7 @@ mod error;
 mod estimates;
 mod export;
 mod geo_example;
+#[cfg(feature = "netcdf")]
 mod init;
 mod large_area;
 mod live;
@@ -38,6 +39,7 @@ pub use geo_example::{
     generate_geo_example, geo_example_ais, GEO_EXAMPLE_MMSI, GEO_EXAMPLE_ORIGIN, GEO_EXAMPLE_START,
     GEO_EXAMPLE_TOML,
 };
+#[cfg(feature = "netcdf")]
 pub use init::{init, InitOptions, InitReport};
 pub use large_area::{
     generate_large_area, large_area_ais, EddyTideFlow, LARGE_AREA_MMSI, LARGE_AREA_ORIGIN,

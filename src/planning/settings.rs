@@ -11,16 +11,20 @@ use crate::costmap::Area;
 pub enum Backend {
     /// The exact fleet planner ([`super::FleetPlanner`]): Lagrangian bound and branch
     /// and bound over conflicts, for any number of UAVs. The default.
+    #[value(help = "the exact fleet planner (default)")]
     Fleet,
     /// HiGHS branch and cut through `good_lp` (opt-in crate feature `highs`, which needs
     /// cmake and libclang); a cross-check of the fleet planner. In a build without the
     /// feature, asking for it is an error ([`PlannerSettings::validate`]), never a
     /// silent substitute.
+    #[value(help = "HiGHS (needs the `highs` feature)")]
     Highs,
     /// microlp, the pure-Rust MILP solver in `good_lp` (always compiled).
+    #[value(help = "microlp, pure-Rust MILP")]
     Microlp,
     /// The exact dynamic programme over the time-expanded grid ([`super::ExactPlanner`]);
     /// practical for one or two UAVs, refuses joint state spaces above its limit.
+    #[value(help = "dynamic programme, one or two UAVs")]
     Exact,
 }
 
