@@ -1396,3 +1396,37 @@ fn large_files_are_written_when_they_change_and_rows_appended() {
     assert!(rows_seen.windows(2).all(|w| w[1] >= w[0]), "{rows_seen:?}");
     assert_replays_bit_identically(&out, &dir.path().join("replay"));
 }
+
+/// The map shows each vehicle's state now: a UAV kept disarmed on deck for the whole
+/// run is "waiting" in `/api/state` with the mode it reports, the other "flying".
+#[test]
+fn the_map_shows_a_waiting_vehicle() {
+    let s = for_t_end(20.0, "");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = FlySimOptions {
+        speed: SPEED,
+        arm_at: vec![(1, 1000.0)],
+        ..Default::default()
+    };
+    fly(&s, opts, &out);
+    let h = spillsense::serve::spawn(
+        out.clone(),
+        spillsense::serve::ServeSettings {
+            addr: std::net::SocketAddr::from(([127, 0, 0, 1], 0)),
+            coastline: None,
+        },
+    )
+    .unwrap();
+    let body = ureq::get(format!("{}api/state", h.url()))
+        .call()
+        .unwrap()
+        .body_mut()
+        .read_to_string()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let uavs = v["uavs"].as_array().unwrap();
+    assert_eq!(uavs[0]["status_now"], "flying", "{body}");
+    assert_eq!(uavs[1]["status_now"], "waiting", "{body}");
+    assert!(uavs[1]["mode_now"].is_string(), "{body}");
+}

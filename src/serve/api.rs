@@ -201,7 +201,9 @@ pub async fn state(
                 let (la, lo) = fr.to_geodetic(p[k]);
                 [la, lo]
             });
-            json!({ "id": i + 1, "position": p[k], "lat_lon": lat_lon, "trail": &p[..=k] })
+            let (status, mode) = s.fleet_now.as_ref().map_or((None, None), |f| f.status(i));
+            json!({ "id": i + 1, "position": p[k], "lat_lon": lat_lon, "trail": &p[..=k],
+                    "status_now": status, "mode_now": mode })
         })
         .collect();
     let f = &s.fields;

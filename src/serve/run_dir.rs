@@ -16,6 +16,38 @@ use crate::rundir::{read_plans, FieldsDoc};
 pub const TIMESERIES: &str = "timeseries.csv";
 pub const FIELDS: &str = "fields.json";
 pub const PLANS: &str = "plans.csv";
+/// Written by `live`: each vehicle's state now (lost, waiting, its mode).
+pub const COUNTERS: &str = "counters.json";
+
+/// Each vehicle's state at the newest write of a live run (`counters.json`): what the
+/// map shows beside the UAVs. Not a time series: it is "now".
+#[derive(Clone, Debug, Default, PartialEq, serde::Deserialize)]
+pub struct FleetNow {
+    #[serde(default)]
+    pub lost_now: Vec<bool>,
+    /// Heard, but not armed in a mode that follows its commands (`live::modes`).
+    #[serde(default)]
+    pub waiting_now: Vec<bool>,
+    #[serde(default)]
+    pub mode_now: Vec<Option<String>>,
+}
+
+impl FleetNow {
+    /// `"lost"`, `"waiting"` or `"flying"` for vehicle `i` (0-based), with its mode.
+    pub fn status(&self, i: usize) -> (Option<&'static str>, Option<&str>) {
+        let mode = self.mode_now.get(i).and_then(|m| m.as_deref());
+        let st = if self.lost_now.get(i).copied().unwrap_or(false) {
+            Some("lost")
+        } else if self.waiting_now.get(i).copied().unwrap_or(false) {
+            Some("waiting")
+        } else if i < self.lost_now.len() {
+            Some("flying")
+        } else {
+            None
+        };
+        (st, mode)
+    }
+}
 
 /// A run directory read whole.
 #[derive(Clone, Debug, Default)]
@@ -33,6 +65,8 @@ pub struct StrategyData {
     pub fields: FieldsDoc,
     pub series: Series,
     pub plans: Vec<PlanRow>,
+    /// A live run's fleet now (`counters.json`); `None` for `run` and `compare`.
+    pub fleet_now: Option<FleetNow>,
 }
 
 /// `timeseries.csv`, by column.
@@ -192,11 +226,20 @@ fn load_strategy(root: &Path, name: String, dir: &Path) -> Result<StrategyData, 
     } else {
         Vec::new()
     };
+    let cp = dir.join(COUNTERS);
+    let fleet_now = if cp.exists() {
+        let cp = inside(root, &cp)?;
+        let text = std::fs::read_to_string(&cp).map_err(|e| format!("{}: {e}", cp.display()))?;
+        Some(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", cp.display()))?)
+    } else {
+        None
+    };
     Ok(StrategyData {
         name,
         fields,
         series,
         plans,
+        fleet_now,
     })
 }
 
@@ -370,6 +413,19 @@ mod tests {
         std::fs::write(&p, "t,x_1,y_1\n0,2,abc\n").unwrap();
         let e = read_series(&p).unwrap_err();
         assert!(e.contains("line 2, column `y_1`"), "{e}");
+    }
+
+    #[test]
+    fn the_fleet_now_reads_lost_and_waiting_vehicles() {
+        let f: FleetNow = serde_json::from_str(
+            r#"{"counters": {}, "lost_now": [false, true, false], "waiting_now": [true, false, false],
+                "mode_now": ["STABILIZE", null, "AUTO"], "finished": false}"#,
+        )
+        .unwrap();
+        assert_eq!(f.status(0), (Some("waiting"), Some("STABILIZE")));
+        assert_eq!(f.status(1), (Some("lost"), None));
+        assert_eq!(f.status(2), (Some("flying"), Some("AUTO")));
+        assert_eq!(f.status(3), (None, None));
     }
 
     #[test]

@@ -197,11 +197,15 @@ function drawState() {
   $("snapshot").href = `/api/snapshot.png?${q}`;
   $("snapshot").download = `spillsense-${ui.strategy}-${ui.field}-t${st.t}.png`;
   for (const c of ui.charts) c.setCursor(st.t);
-  const rows = [`<tr><th>UAV</th><th>x, y (m)</th>${ui.meta.geo ? "<th>lat, lon</th>" : ""}<th>next area</th></tr>`];
+  // A live run says each vehicle's state now: flying, waiting (heard but not armed in
+  // a mode that follows its commands: not planned for) or lost.
+  const live = st.uavs.some(u => u.status_now);
+  const rows = [`<tr><th>UAV</th><th>x, y (m)</th>${ui.meta.geo ? "<th>lat, lon</th>" : ""}<th>next area</th>${live ? "<th>now</th>" : ""}</tr>`];
   st.uavs.forEach((u, i) => {
     const next = st.plan && st.plan.areas[i] && st.plan.areas[i][0];
     const ll = u.lat_lon ? `<td>${u.lat_lon[0].toFixed(5)}, ${u.lat_lon[1].toFixed(5)}</td>` : "";
-    rows.push(`<tr><td style="color:${COLORS[i % COLORS.length]};font-weight:700">● ${u.id}</td><td>${u.position[0].toFixed(0)}, ${u.position[1].toFixed(0)}</td>${ll}<td>${next ? `(${next[0]}, ${next[1]})` : "–"}</td></tr>`);
+    const now = live ? `<td class="status-${u.status_now || "unknown"}">${u.status_now || "not heard"}${u.mode_now ? ` (${u.mode_now})` : ""}</td>` : "";
+    rows.push(`<tr><td style="color:${COLORS[i % COLORS.length]};font-weight:700">● ${u.id}</td><td>${u.position[0].toFixed(0)}, ${u.position[1].toFixed(0)}</td>${ll}<td>${next ? `(${next[0]}, ${next[1]})` : "–"}</td>${now}</tr>`);
   });
   const th = st.theta_hat.map((v, i) => `θ̂${i + 1} = ${v.toPrecision(3)} g/s`).join(", ");
   rows.push(`<tr><td colspan="4">${th}${st.plan ? `; plan of t = ${st.plan.t} s: ${st.plan.status}` : ""}; field of t = ${st.field_t} s</td></tr>`);
