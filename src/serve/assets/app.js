@@ -42,7 +42,7 @@ function geometry() {
 // the visual weight of oil; the darkest colour of the sequential scale would read as
 // "less than clean water". Values within 1 % of the maximum below 0 (the noise of a
 // filter's update on clean water) are drawn as 0.
-const BELOW_ZERO = [215, 48, 160], BELOW_ZERO_TOL = 0.01;
+const BELOW_ZERO = [200, 200, 200], BELOW_ZERO_TOL = 0.01;
 function fieldRange(values) {
   let lo = Math.min(...values), hi = Math.max(...values);
   if (ui.field === "chi3") { const a = Math.max(Math.abs(lo), Math.abs(hi)) || 1; return [-a, a]; }
