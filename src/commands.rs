@@ -57,7 +57,8 @@ pub struct BenchArgs {
     /// Samples per figure (median, min and max are reported).
     #[arg(long, default_value_t = 5)]
     repeats: usize,
-    /// Simulated seconds of closed loop for the real-time factor (0: skip).
+    /// Simulated seconds of closed loop for the real-time factor, timed after the cost
+    /// map's past horizon T_H has filled (0: skip).
     #[arg(long, default_value_t = 20.0)]
     closed_loop_seconds: f64,
     /// Also time the whole `compare` on this scenario (`repeats` runs).

@@ -116,7 +116,31 @@ pub fn scaled_scenario(nx: usize, uavs: usize) -> Scenario {
     s
 }
 
-/// Run the sweep. `closed_loop_seconds` of simulated time per real-time-factor sample.
+/// Notes the wall clock at the first record at or after `from_t` (s).
+struct Stopwatch {
+    from_t: f64,
+    start: Option<(f64, Instant)>,
+}
+
+impl Stopwatch {
+    fn from(from_t: f64) -> Self {
+        Self {
+            from_t,
+            start: None,
+        }
+    }
+}
+
+impl crate::simulation::Observe for Stopwatch {
+    fn observe_step(&mut self, rec: &crate::simulation::StepRecord<'_>) {
+        if self.start.is_none() && rec.t >= self.from_t - 1e-9 {
+            self.start = Some((rec.t, Instant::now()));
+        }
+    }
+}
+
+/// Run the sweep. `closed_loop_seconds` of simulated time per real-time-factor sample,
+/// timed after the cost map's past horizon `T_H` has filled.
 pub fn bench_sweep(
     grids: &[usize],
     uavs: &[usize],
@@ -201,15 +225,25 @@ pub fn bench_sweep(
                 })
             });
             let rtf = if cost.is_some() && closed_loop_seconds > 0.0 {
+                // Timed from T_H on, so that every map in the window has its full past
+                // horizon (the maps before it are nearly empty and cheap).
                 let mut s2 = s.clone();
-                s2.process.t_end = closed_loop_seconds;
+                let t_h = s2.costmap.t_past;
+                s2.process.t_end = t_h + closed_loop_seconds;
                 s2.process.snapshot_times.clear();
                 s2.planner.backend = backend;
                 let mut strat = super::build_strategy(&s2, StrategyKind::Adaptive, 0)?;
-                let t = Instant::now();
-                run(&s2, strat.as_mut(), &RunOptions::default(), &mut [])
-                    .map_err(|e| AppError::Invalid(e.to_string()))?;
-                Some(closed_loop_seconds / t.elapsed().as_secs_f64())
+                let mut watch = Stopwatch::from(t_h);
+                run(
+                    &s2,
+                    strat.as_mut(),
+                    &RunOptions::default(),
+                    &mut [&mut watch],
+                )
+                .map_err(|e| AppError::Invalid(e.to_string()))?;
+                watch
+                    .start
+                    .map(|(t0, w0)| (s2.process.t_end - t0) / w0.elapsed().as_secs_f64())
             } else {
                 None
             };
