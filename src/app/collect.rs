@@ -75,6 +75,8 @@ impl Observe for Collector {
         h.extend(["planner_status", "plan_seconds", "limit_hit"].map(String::from));
         // σ(θ̂ᵢ), g s⁻¹: θ̂ᵢ ± 2 theta_std_i is the 95 % interval under `kalman`.
         h.extend((1..=info.n_theta).map(|i| format!("theta_std_{i}")));
+        // λᵢ: how much the data widened the model's σ (1: not at all).
+        h.extend((1..=info.n_theta).map(|i| format!("theta_var_factor_{i}")));
         self.csv = record_line(&h);
         self.theta_err = vec![Vec::new(); info.n_theta];
         self.plan_log = record_line(PLANS_HEADER);
@@ -102,6 +104,7 @@ impl Observe for Collector {
             (r.limit_hit as u8).to_string(),
         ]);
         f.extend(r.theta_std.iter().map(|v| format!("{v:e}")));
+        f.extend(r.theta_variance_factor.iter().map(|v| format!("{v:e}")));
         self.csv.push_str(&record_line(&f));
         self.chi3.push((r.t, r.chi3_error));
         self.c_err.push((r.t, r.concentration_error));

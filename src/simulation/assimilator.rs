@@ -133,6 +133,14 @@ impl Assimilator {
             .unwrap_or_else(|| theta_std_of(&self.theta_info))
     }
 
+    /// `λᵢ` of the error bars (`estimation::two_stage`); all 1 under `gradient`.
+    pub fn theta_variance_factors(&self) -> Vec<f64> {
+        match &self.obs.theta_filter {
+            Some(f) => f.variance_factors(),
+            None => vec![1.0; self.obs.theta_hat.len()],
+        }
+    }
+
     /// Record `C(q(t))` (no dropout) for the cost map's past horizon; samples older
     /// than `t − T_H` are dropped.
     pub fn push_past(&mut self, t: f64, cm: MeasurementMatrix) {

@@ -395,6 +395,7 @@ impl Recorder {
             obs.variance(&mut var);
             let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, theta, i)).collect();
             let theta_std = asm.theta_std();
+            let lambda = asm.theta_variance_factors();
             let sources: Vec<[f64; 2]> =
                 truth.model.sources.iter().map(|s| s.position(t)).collect();
             let err = self.prev_err;
@@ -415,6 +416,7 @@ impl Recorder {
                 concentration: c,
                 chi3: &chi,
                 theta_std: &theta_std,
+                theta_variance_factor: &lambda,
                 sources: &sources,
             };
             for o in observers.iter_mut() {

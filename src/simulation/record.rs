@@ -47,6 +47,9 @@ pub struct StepRecord<'a> {
     /// measurements carried through the observer's sensitivities `Ψ` (20), with the
     /// cost map's prior variance `σ_θ²` (`costmap.prior_theta_variance`).
     pub theta_std: &'a [f64],
+    /// `λᵢ`, the variance factor the error bars were widened by (`σᵢ` is the model's
+    /// times `√max(1, λᵢ)`; `estimation::two_stage`), dimensionless; 1 without it.
+    pub theta_variance_factor: &'a [f64],
     /// Position `ξ_i(t)` of each source, m.
     pub sources: &'a [[f64; 2]],
 }
