@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use spillsense::app::{self, AppError};
+use spillsense::costmap::Measure;
 use spillsense::planning::{self, Backend, PlannerSettings};
 use spillsense::scenario::Scenario;
 
@@ -51,9 +52,9 @@ pub struct BenchArgs {
     grids: Vec<usize>,
     #[arg(long, value_delimiter = ',', default_value = "2,4,8")]
     uavs: Vec<usize>,
-    /// Cost measure (snake_case name of `costmap.measure`).
-    #[arg(long, default_value = "theta_trace_log_det")]
-    measure: String,
+    /// Cost measure (as `costmap.measure`).
+    #[arg(long, value_enum, default_value_t = Measure::ThetaTraceLogDet, hide_possible_values = true)]
+    measure: Measure,
     /// Samples per figure (median, min and max are reported).
     #[arg(long, default_value_t = 5)]
     repeats: usize,
@@ -250,10 +251,7 @@ pub fn bench(a: BenchArgs) -> Result<(), AppError> {
         closed_loop_seconds,
         compare,
     } = a;
-    let m: spillsense::costmap::Measure =
-        serde_json::from_value(serde_json::Value::String(measure.clone())).map_err(|_| {
-            app::AppError::Invalid(format!("--measure `{measure}` is not a cost measure"))
-        })?;
+    let m = measure;
     println!(
         "{:>6} {:>5} {:>28} {:>28} {:>28} {:>8} {:>10} {:>16} {:>8} {:>9}",
         "grid",

@@ -18,7 +18,9 @@ use spillsense::scenario::Scenario;
 use spillsense::sensing::{MeasurementMatrix, SensorModel};
 
 /// Every measure, as the sweep lists them.
-const ALL: [Measure; 8] = spillsense::app::ALL_MEASURES;
+fn all() -> Vec<Measure> {
+    spillsense::app::all_measures()
+}
 
 fn small_model(
     nx: usize,
@@ -484,7 +486,7 @@ fn well_posed_measures_rank_areas_the_same_at_two_quadrature_steps() {
     for hq in [0.5, 0.25] {
         let samples = circle_samples(&grid, &CENTRES, t - 40.0, t, hq);
         let mut row = Vec::new();
-        for measure in ALL {
+        for measure in all() {
             let settings = CostMapSettings {
                 measure,
                 quadrature_dt: hq,
@@ -497,7 +499,7 @@ fn well_posed_measures_rank_areas_the_same_at_two_quadrature_steps() {
         }
         maps.push(row);
     }
-    for (i, measure) in ALL.iter().enumerate() {
+    for (i, measure) in all().iter().enumerate() {
         let rho = spearman(maps[0][i].values(), maps[1][i].values());
         let v = maps[0][i].values();
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -684,7 +686,7 @@ fn timing_of_a_paper_size_cost_map() {
     let psi = open_loop_psi(&model, t);
     println!("rayon threads: {}", rayon::current_num_threads());
     for spectrum in [false, true] {
-        for measure in ALL {
+        for measure in all() {
             let settings = CostMapSettings {
                 measure,
                 ..Default::default()

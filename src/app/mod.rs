@@ -55,7 +55,7 @@ pub use sweep_rows::{SweepRow, TimingRow, BOX_METRICS, METRICS};
 pub use sweep_shard::{parse_shard, shard_from_env, shard_from_slurm, SLURM_SHARD_VARS};
 pub use sweep_stats::{stat, summarise, t975, Stat, SweepStats};
 pub use sweep_summary::{markdown_table, versus, Verdict, CONTROL};
-pub use sweep_variant::{measure_name, parse_variants, Variant, ALL_MEASURES};
+pub use sweep_variant::{all_measures, measure_name, parse_variants, Variant};
 
 use std::path::Path;
 

@@ -1,5 +1,6 @@
 //! The entries of a sweep: strategies, and the adaptive strategy with a chosen cost
 //! measure (`adaptive:<measure>`).
+use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 
 use super::AppError;
@@ -16,23 +17,16 @@ pub struct Variant {
     pub measure: Option<Measure>,
 }
 
-/// Every cost measure, in the order of the `Measure` enum.
-pub const ALL_MEASURES: [Measure; 8] = [
-    Measure::InverseSigmaMin,
-    Measure::InverseSigmaMinPrior,
-    Measure::LogDet,
-    Measure::TraceInverse,
-    Measure::ThetaBlockMinEig,
-    Measure::ThetaPosteriorTrace,
-    Measure::Sensitivity,
-    Measure::ThetaTraceLogDet,
-];
+/// Every cost measure, in the order of the `Measure` enum (its `clap::ValueEnum`
+/// variants: a new measure is in `--strategies all` without a list to update).
+pub fn all_measures() -> Vec<Measure> {
+    <Measure as ValueEnum>::value_variants().to_vec()
+}
 
-/// The snake-case name of a measure, as in scenario files.
+/// The snake-case name of a measure, as in scenario files and on the command line.
 pub fn measure_name(m: Measure) -> String {
-    serde_json::to_value(m)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
+    m.to_possible_value()
+        .map(|v| v.get_name().to_string())
         .unwrap_or_else(|| format!("{m:?}"))
 }
 
@@ -69,13 +63,16 @@ impl Variant {
         match measure {
             None => Ok(Self::strategy(kind)),
             Some(m) if kind == StrategyKind::Adaptive => {
-                let m: Measure = serde_json::from_value(serde_json::Value::String(m.into()))
-                    .map_err(|_| {
-                        AppError::Invalid(format!(
-                            "unknown measure `{m}` ({})",
-                            ALL_MEASURES.map(measure_name).join(", ")
-                        ))
-                    })?;
+                let m = <Measure as ValueEnum>::from_str(m, false).map_err(|_| {
+                    AppError::Invalid(format!(
+                        "unknown measure `{m}` ({})",
+                        all_measures()
+                            .into_iter()
+                            .map(measure_name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                })?;
                 Ok(Self::adaptive_with(m))
             }
             Some(_) => Err(AppError::Invalid(format!(
@@ -87,7 +84,10 @@ impl Variant {
     /// The measure comparison of issue #9: the adaptive strategy with every measure,
     /// the random-cost control and the three baselines.
     pub fn measures_and_baselines() -> Vec<Self> {
-        let mut v: Vec<Self> = ALL_MEASURES.into_iter().map(Self::adaptive_with).collect();
+        let mut v: Vec<Self> = all_measures()
+            .into_iter()
+            .map(Self::adaptive_with)
+            .collect();
         for k in [
             StrategyKind::RandomCost,
             StrategyKind::Static,

@@ -6,8 +6,9 @@ use crate::grid::Grid;
 
 /// The measure that turns the extended Gramian `W̃` of an area into a cost `U_kmn`
 /// (lower is better for the planner, which minimises (42)).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum Measure {
     /// (40) as written: `U = 1/σ_min(W̃)`.
     InverseSigmaMin,

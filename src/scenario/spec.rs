@@ -316,15 +316,7 @@ impl StrategyKind {
     }
 
     pub fn parse(s: &str) -> Option<Self> {
-        [
-            Self::Adaptive,
-            Self::Static,
-            Self::Circular,
-            Self::Lawnmower,
-            Self::RandomCost,
-        ]
-        .into_iter()
-        .find(|k| k.name() == s)
+        <Self as clap::ValueEnum>::from_str(s, false).ok()
     }
 }
 
