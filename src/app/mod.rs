@@ -9,6 +9,8 @@ mod export;
 mod geo_example;
 #[cfg(feature = "netcdf")]
 mod init;
+#[cfg(feature = "netcdf")]
+mod init_text;
 mod large_area;
 mod live;
 mod simulate;
