@@ -34,19 +34,14 @@ use crate::process::{cfl_dt_max_over, Advection, SourceTrack};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
 
-use super::init_text::{scenario_text, Text};
+use super::init_text::{scenario_text, Given, Text};
+pub use super::init_text::{AREA_M, DIFFUSION, MAX_AREAS_PER_SIDE};
 
 /// Largest `N_x N_y`: `scenarios/large_area_200.toml` (40 000 nodes, localized `P₃`,
 /// the filter engine) peaks at 787 MiB (`BENCHMARKS.md`); memory grows with `n`.
 pub const MAX_STATES: usize = 40_000;
-/// Target planner area side, m: `large_area.toml`'s 250 m, crossed in 25 s at 10 m/s.
-pub const AREA_M: f64 = 250.0;
-/// Most planner areas along a side: 20 × 20 areas keep the MILP at a few hundred cells.
-pub const MAX_AREAS_PER_SIDE: usize = 20;
 /// Step of the track sampling that decides whether a ship crosses the area, s.
 pub const TRACK_SAMPLE_S: f64 = 10.0;
-/// Horizontal diffusion, m²/s: a coastal sea's sub-grid mixing (`large_area.toml`).
-pub const DIFFUSION: f64 = 1.0;
 
 /// What `init` is given (the CLI's options).
 #[derive(Clone, Debug)]
@@ -327,7 +322,14 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     let text = scenario_text(&Text {
-        o,
+        o: Given {
+            area: o.area,
+            uavs: o.uavs,
+            uav_speed: o.uav_speed,
+            leak_guess: o.leak_guess,
+            start: o.start.is_some(),
+            incident: o.incident.is_some(),
+        },
         grid,
         gamma,
         epoch,

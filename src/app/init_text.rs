@@ -2,12 +2,28 @@
 //! that chose it beside it, as TOML comments.
 use std::fmt::Write as _;
 
-use super::init::{InitOptions, AREA_M, DIFFUSION, MAX_AREAS_PER_SIDE};
 use crate::geo::Epoch;
 use crate::grid::Grid;
 
+/// Target planner area side, m: `large_area.toml`'s 250 m, crossed in 25 s at 10 m/s.
+pub const AREA_M: f64 = 250.0;
+/// Most planner areas along a side: 20 × 20 areas keep the MILP at a few hundred cells.
+pub const MAX_AREAS_PER_SIDE: usize = 20;
+/// Horizontal diffusion, m²/s: a coastal sea's sub-grid mixing (`large_area.toml`).
+pub const DIFFUSION: f64 = 1.0;
+
+/// What the file says of the inputs (`app::InitOptions`).
+pub(super) struct Given {
+    pub(super) area: [f64; 4],
+    pub(super) uavs: usize,
+    pub(super) uav_speed: f64,
+    pub(super) leak_guess: f64,
+    pub(super) start: bool,
+    pub(super) incident: bool,
+}
+
 pub(super) struct Text<'a> {
-    pub(super) o: &'a InitOptions,
+    pub(super) o: Given,
     pub(super) grid: Grid,
     pub(super) gamma: usize,
     pub(super) epoch: Epoch,
@@ -24,7 +40,7 @@ pub(super) struct Text<'a> {
 }
 
 pub(super) fn scenario_text(x: &Text) -> String {
-    let o = x.o;
+    let o = &x.o;
     let g = x.grid;
     let (w, hgt) = ((g.nx + 1) as f64 * g.h, (g.ny + 1) as f64 * g.h);
     let d_xy = x.gamma as f64 * g.h;
@@ -49,7 +65,7 @@ pub(super) fn scenario_text(x: &Text) -> String {
          rotation_deg = 0.0        # x east, y north\n\
          start_time = \"{}\"   # t = 0: {}\n",
         x.epoch.to_iso8601(),
-        if o.start.is_some() {
+        if o.start {
             "--start"
         } else {
             "the current's first time"
@@ -78,7 +94,7 @@ pub(super) fn scenario_text(x: &Text) -> String {
          south = {{ kind = \"dirichlet\", value = 0.0 }}\n\
          north = {{ kind = \"dirichlet\", value = 0.0 }}\n",
         x.t_start,
-        if o.incident.is_some() { "the incident (--incident): the leaks began then" } else { "no --incident: the leaks begin at t = 0" },
+        if o.incident { "the incident (--incident): the leaks began then" } else { "no --incident: the leaks begin at t = 0" },
         x.t_end,
         x.dt,
         x.bound,
@@ -108,7 +124,7 @@ pub(super) fn scenario_text(x: &Text) -> String {
          dropout = 0.05         # 5 % of the samples lost\n\
          seed = 1\n"
     );
-    let leak = if o.incident.is_some() {
+    let leak = if o.incident {
         format!(
             "leak_start = {:.1}       # s: the incident; the oil at t = 0 is Psi(0) theta\n",
             x.t_start
