@@ -30,7 +30,7 @@ use crate::grid::Grid;
 use crate::io::ais::{list_mmsis, read_ais_track, AisQuery, NumericTime};
 use crate::io::netcdf_reader::{current_extent, read_current, ForcingRequest};
 use crate::io::FillPolicy;
-use crate::process::{cfl_dt_max_over, Advection, SourceTrack};
+use crate::process::{cfl_dt_max_over, cfl_samples, Advection, SourceTrack};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
 
@@ -257,14 +257,25 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
         &forcing.flow,
         DIFFUSION,
         (t_start, t_end),
-        32,
+        cfl_samples(t_start, t_end),
     );
+    // Half the bound, rounded down to a tenth of a second, at most 1 s.
     let dt = if bound.is_finite() {
-        // Half the bound, rounded down to a tenth of a second (at most 1 s).
-        ((0.5 * bound).min(1.0) * 10.0).floor().max(1.0) / 10.0
+        ((0.5 * bound).min(1.0) * 10.0).floor() / 10.0
     } else {
         1.0
     };
+    if dt < 0.1 {
+        return Err(bad(
+            "--resolution",
+            format!(
+                "at {} m the forecast's current needs steps under {:.3} s (TVD positivity \
+                 bound {bound:.3} s), too many for a run: use a coarser --resolution",
+                grid.h,
+                0.5 * bound
+            ),
+        ));
+    }
 
     // The ships that cross the area.
     let mmsis = list_mmsis(&o.ais).map_err(|e| bad("--ais", e))?;

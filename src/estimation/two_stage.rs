@@ -80,8 +80,6 @@ pub struct ScoreCheck {
     /// `Σ Uᵢ²` and `Σ Wᵢ` over the closed blocks.
     sum_u2: Vec<f64>,
     sum_w: Vec<f64>,
-    /// Closed blocks that carried information.
-    pub blocks: usize,
 }
 
 impl ScoreCheck {
@@ -93,7 +91,6 @@ impl ScoreCheck {
             w: vec![0.0; p],
             sum_u2: vec![0.0; p],
             sum_w: vec![0.0; p],
-            blocks: 0,
         }
     }
 
@@ -115,9 +112,6 @@ impl ScoreCheck {
     }
 
     fn close(&mut self) {
-        if self.w.iter().any(|&w| w > 0.0) {
-            self.blocks += 1;
-        }
         for i in 0..self.u.len() {
             self.sum_u2[i] += self.u[i] * self.u[i];
             self.sum_w[i] += self.w[i];

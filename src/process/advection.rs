@@ -194,6 +194,17 @@ pub fn cfl_dt_max(scheme: Advection, grid: &Grid, faces: &FaceVelocities, diffus
     }
 }
 
+/// The number of samples the scenario check uses for [`cfl_dt_max_over`] over
+/// `[t0, t1]`: about one per second (a current changes over minutes at the least),
+/// at most [`MAX_BOUND_SAMPLES`]. Whoever picks a step for a scenario samples the same
+/// way, so the step it picks passes the check.
+pub fn cfl_samples(t0: f64, t1: f64) -> usize {
+    ((t1 - t0).ceil() as usize).clamp(1, MAX_BOUND_SAMPLES)
+}
+
+/// At most this many times are sampled when a bound is checked over a run.
+pub const MAX_BOUND_SAMPLES: usize = 2000;
+
 /// The smallest `dt_max` over `samples + 1` equally spaced times of `[t0, t1]`, and the
 /// time where it is reached.
 pub fn cfl_dt_max_over(

@@ -8,7 +8,9 @@ mod sensitivity;
 mod source;
 mod stepper;
 
-pub use advection::{cfl_dt_max, cfl_dt_max_over, Advection, FaceVelocities};
+pub use advection::{
+    cfl_dt_max, cfl_dt_max_over, cfl_samples, Advection, FaceVelocities, MAX_BOUND_SAMPLES,
+};
 pub use flow::{Axis, FlowField, ForecastFlow, GriddedFlow, PaperFlow, UniformFlow};
 pub use model::{
     integrate, spin_up, Boundary, BoundaryCondition, Operators, ProcessModel, Rk4Workspace,

@@ -9,8 +9,8 @@ use super::{
     MAX_MAGNITUDE, MAX_STEPS,
 };
 use crate::process::{
-    cfl_dt_max_over, Advection, BoundaryCondition, FlowField, PaperFlow, ProcessModel, SourceTrack,
-    UniformFlow,
+    cfl_dt_max_over, cfl_samples, Advection, BoundaryCondition, FlowField, PaperFlow, ProcessModel,
+    SourceTrack, UniformFlow,
 };
 
 /// Largest side of the domain, m: half the Earth's circumference. The local frame is a
@@ -38,7 +38,7 @@ pub const MAX_LEAK_RATE: f64 = 1e9;
 const RK4_HALF_DISC: f64 = 2.6;
 
 /// At most this many times are sampled when a bound is checked over the run.
-const MAX_SAMPLES: usize = 2000;
+use crate::process::MAX_BOUND_SAMPLES as MAX_SAMPLES;
 
 impl Scenario {
     pub(super) fn check_grid(&self) -> Checked {
@@ -296,7 +296,7 @@ impl Scenario {
         let Some(flow) = self.flow_for_checks(fresh) else {
             return Ok(());
         };
-        let samples = ((p.t_end - p.t_start).ceil() as usize).clamp(1, MAX_SAMPLES);
+        let samples = cfl_samples(p.t_start, p.t_end);
         let (dt_max, at) = cfl_dt_max_over(
             p.advection,
             &self.grid(),
