@@ -83,19 +83,34 @@ struct Both {
 }
 
 impl Both {
+    /// One map of this replan, computed once: the Gramian engine does not read
+    /// `filter_radius`, so its maps are keyed by the measure alone, and the paper run's
+    /// own map (the one that flies) is one of them.
     fn map(
         &mut self,
+        memo: &mut Vec<((CostEngine, Measure, usize), (CostMap, String))>,
         ctx: &PlanContext<'_>,
         settings: &CostMapSettings,
         engine: CostEngine,
         measure: Measure,
         radius: usize,
-    ) -> Result<CostMap, String> {
+    ) -> Result<(CostMap, String), String> {
+        let radius = if engine == CostEngine::Gramian {
+            0
+        } else {
+            radius
+        };
+        let key = (engine, measure, radius);
+        if let Some((_, m)) = memo.iter().find(|(k, _)| *k == key) {
+            return Ok(m.clone());
+        }
         let mut s = settings.clone();
         s.engine = engine;
         s.measure = measure;
         s.filter_radius = radius;
-        Ok(self.inner.cost(ctx, &s)?.0)
+        let m = self.inner.cost(ctx, &s)?;
+        memo.push((key, m.clone()));
+        Ok(m)
     }
 }
 
@@ -106,50 +121,53 @@ impl CostSource for Both {
         settings: &CostMapSettings,
     ) -> Result<(CostMap, String), String> {
         let r0 = CostMapSettings::default().filter_radius;
+        let mut memo = Vec::new();
         let mut rec = Record::default();
+        let (gram, filt) = (CostEngine::Gramian, CostEngine::Filter);
         for m in MEASURES {
-            let g = self.map(ctx, settings, CostEngine::Gramian, m, r0)?;
-            let f = self.map(ctx, settings, CostEngine::Filter, m, r0)?;
+            let g = self.map(&mut memo, ctx, settings, gram, m, r0)?.0;
+            let f = self.map(&mut memo, ctx, settings, filt, m, r0)?.0;
             rec.default.push((m, spearman(g.values(), f.values())));
         }
         if self.calls % 4 == 0 {
             let g = self.map(
+                &mut memo,
                 ctx,
                 settings,
-                CostEngine::Gramian,
+                gram,
                 Measure::ThetaTraceLogDet,
                 r0,
             )?;
             for r in RADII {
-                let f = self.map(
-                    ctx,
-                    settings,
-                    CostEngine::Filter,
-                    Measure::ThetaTraceLogDet,
-                    r,
-                )?;
-                rec.radii.push((r, spearman(g.values(), f.values())));
+                let f = self.map(&mut memo, ctx, settings, filt, Measure::ThetaTraceLogDet, r)?;
+                rec.radii.push((r, spearman(g.0.values(), f.0.values())));
             }
             let whole = *RADII.last().unwrap();
             let (gt, ft) = (
                 self.map(
+                    &mut memo,
                     ctx,
                     settings,
-                    CostEngine::Gramian,
+                    gram,
                     Measure::ThetaPosteriorTrace,
                     whole,
-                )?,
+                )?
+                .0,
                 self.map(
+                    &mut memo,
                     ctx,
                     settings,
-                    CostEngine::Filter,
+                    filt,
                     Measure::ThetaPosteriorTrace,
                     whole,
-                )?,
+                )?
+                .0,
             );
             let (gl, fl) = (
-                self.map(ctx, settings, CostEngine::Gramian, Measure::LogDet, whole)?,
-                self.map(ctx, settings, CostEngine::Filter, Measure::LogDet, whole)?,
+                self.map(&mut memo, ctx, settings, gram, Measure::LogDet, whole)?
+                    .0,
+                self.map(&mut memo, ctx, settings, filt, Measure::LogDet, whole)?
+                    .0,
             );
             let scale = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             let tr_gap = gt
@@ -171,9 +189,8 @@ impl CostSource for Both {
         }
         self.calls += 1;
         self.out.lock().unwrap().push(rec);
-        let mut g = settings.clone();
-        g.engine = CostEngine::Gramian;
-        self.inner.cost(ctx, &g)
+        // The map that flies: the Gramian map of the run's own measure.
+        self.map(&mut memo, ctx, settings, gram, settings.measure, r0)
     }
 }
 

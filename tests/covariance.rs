@@ -190,18 +190,19 @@ fn localized_observer_matches_dense_in_closed_loop_on_the_19x19_variant() {
 fn large_area_runs_in_closed_loop_on_the_localized_p3_and_the_filter_engine() {
     // 10⁴ states: `auto` must pick the localized P₃ and the filter engine (a dense P₃
     // would be 800 MB), and the loop must stay finite past t = 320 s, where the
-    // localized P₃ once lost definiteness on the frozen TVD operator.
+    // localized P₃ once lost definiteness on the frozen TVD operator: 340 s, one plan
+    // past it (CI time; the 1800 s runs are in BENCHMARKS.md and RESULTS.md).
     let mut s = Scenario::load(std::path::Path::new("scenarios/large_area.toml")).unwrap();
-    s.process.t_end = 400.0;
-    s.process.snapshot_times = vec![0.0, 400.0];
+    s.process.t_end = 340.0;
+    s.process.snapshot_times = vec![0.0, 340.0];
     s.validate().unwrap();
     let model = s.process_model();
     let obs = AdaptiveObserver::on_grid(&s.observer, &model.grid, 3, 16, 0.0);
     assert_eq!(obs.p3.label(), "localized(L=4)");
     assert!(s.costmap.uses_filter(model.n_states()));
     let r = run_one(&s, StrategyKind::Adaptive, &RunOptions::default(), None).unwrap();
-    // Plans at t = 0, 25, …, 375 s, every one delivered.
-    assert_eq!(r.summary.plans, 16);
+    // Plans at t = 0, 25, …, 325 s, every one delivered.
+    assert_eq!(r.summary.plans, 14);
     assert_eq!(r.summary.plans_failed, 0);
     assert!(r.summary.theta_error_integral.is_finite());
     assert!(r.summary.concentration_error_integral.is_finite());

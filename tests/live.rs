@@ -1334,10 +1334,12 @@ fn a_clock_never_learnt_stops_holding_the_observer_after_its_wait() {
     assert!(session.counters.get("held_for_clock") >= 200);
 }
 
-/// Live at real size writes what is new, not everything again: `fields.json` (every
-/// frame of `n` values) is rewritten only when a frame was added (every `D_t`) and at
-/// the end, and `estimate.csv` grows by whole appended rows that end with exactly the
-/// rows `replay` writes at once (checked byte for byte by the replay).
+/// Live at real size writes what is new, not everything again: the frames (`n` values
+/// each, every `D_t`) are appended to `frames.jsonl` a whole line at a time and never
+/// rewritten, `fields.json` holds everything but the frames, `estimate.csv` grows by
+/// whole appended rows, and both end with exactly what `replay` writes at once (checked
+/// byte for byte by the replay). The session's largest single write is one file at one
+/// time, less than the run's frames together.
 #[test]
 fn large_files_are_written_when_they_change_and_rows_appended() {
     let s = short("", "mission");
@@ -1350,16 +1352,29 @@ fn large_files_are_written_when_they_change_and_rows_appended() {
     };
     let n = s.grid().n_states();
     let mut ls = Lockstep::new(&s, &opts, &LiveOptions::default(), &out).unwrap();
-    let (mut writes, mut fields_versions) = (0, Vec::<String>::new());
+    let (mut writes, mut frames_seen) = (0, Vec::<String>::new());
     let mut rows_seen = Vec::new();
+    let mut header_max = 0;
     loop {
         let r = ls.step().unwrap();
         if r.wrote {
             writes += 1;
-            let f = std::fs::read_to_string(out.join("live/fields.json")).unwrap();
-            if fields_versions.last() != Some(&f) {
-                fields_versions.push(f);
+            let f = std::fs::read_to_string(out.join("live/frames.jsonl")).unwrap();
+            // Appended only: what was there before is a prefix of what is there now.
+            if let Some(prev) = frames_seen.last() {
+                assert!(f.starts_with(prev.as_str()), "frames.jsonl was rewritten");
             }
+            assert!(
+                f.is_empty() || f.ends_with('\n'),
+                "frames.jsonl ends inside a line"
+            );
+            if frames_seen.last() != Some(&f) {
+                frames_seen.push(f);
+            }
+            let h = std::fs::read_to_string(out.join("live/fields.json")).unwrap();
+            let doc: serde_json::Value = serde_json::from_str(&h).unwrap();
+            assert!(doc.get("frames").is_none(), "frames inside fields.json");
+            header_max = header_max.max(h.len());
             let e = std::fs::read_to_string(out.join("live/estimate.csv")).unwrap();
             assert!(e.ends_with('\n'), "estimate.csv ends inside a row");
             for (k, line) in e.lines().enumerate() {
@@ -1375,23 +1390,41 @@ fn large_files_are_written_when_they_change_and_rows_appended() {
             break;
         }
     }
-    ls.finish().unwrap();
-    let frames: Vec<usize> = fields_versions
-        .iter()
-        .map(|f| {
-            serde_json::from_str::<serde_json::Value>(f).unwrap()["frames"]
-                .as_array()
-                .unwrap()
-                .len()
-        })
-        .collect();
-    println!("{writes} writes; fields.json written {} times with {frames:?} frames; estimate.csv rows {rows_seen:?}", frames.len());
-    // One version of fields.json per frame count: no rewrite without a new frame.
-    assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
+    let (session, _) = ls.finish().unwrap();
+    // The last frame (at t_end) comes with the final write, appended as well.
+    let f = std::fs::read_to_string(out.join("live/frames.jsonl")).unwrap();
     assert!(
-        writes > 2 * frames.len(),
-        "{writes} writes, {} fields.json versions",
-        frames.len()
+        f.starts_with(frames_seen.last().unwrap().as_str()),
+        "frames.jsonl was rewritten"
+    );
+    frames_seen.push(f);
+    let frames: Vec<usize> = frames_seen.iter().map(|f| f.lines().count()).collect();
+    let longest_line = frames_seen
+        .last()
+        .unwrap()
+        .lines()
+        .map(|l| l.len() + 1)
+        .max()
+        .unwrap();
+    let (largest, largest_file) = session.largest_write();
+    println!(
+        "{writes} writes; frames.jsonl grew {} times to {frames:?} frames; one frame's line \
+         ≤ {longest_line} B, fields.json ≤ {header_max} B; largest write {largest} B ({}); \
+         estimate.csv rows {rows_seen:?}",
+        frames.len(),
+        largest_file
+    );
+    // A frame every D_t from 0 to t_end.
+    let expected = (s.process.t_end / s.costmap.dt_plan).round() as usize + 1;
+    assert_eq!(*frames.last().unwrap(), expected, "{frames:?}");
+    assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
+    assert!(writes > 2 * frames.len(), "{writes} writes");
+    // The largest write is one of the run's files at one time, never the frames of the
+    // run together: at most a frame's line, the header, or a small file.
+    let all_frames = frames_seen.last().unwrap().len();
+    assert!(
+        largest < all_frames,
+        "largest write {largest} B ≥ all frames {all_frames} B"
     );
     assert!(rows_seen.windows(2).all(|w| w[1] >= w[0]), "{rows_seen:?}");
     assert_replays_bit_identically(&out, &dir.path().join("replay"));
@@ -1429,4 +1462,77 @@ fn the_map_shows_a_waiting_vehicle() {
     assert_eq!(uavs[0]["status_now"], "flying", "{body}");
     assert_eq!(uavs[1]["status_now"], "waiting", "{body}");
     assert!(uavs[1]["mode_now"].is_string(), "{body}");
+}
+
+/// At `--speed 10` a plan's 100–300 ms of wall latency is 1–3 s of vehicle time. Two
+/// guided UAVs at constant velocity fed straight into a session (no sockets), each
+/// replan taking 200 ms of wall time (the telemetry of those 2 s of vehicle time read
+/// when it ends): from the second replan on, every first leg starts at the session
+/// clock plus the lead, ρ · 200 ms = 2 s (ρ = 5 s of vehicle time per 500 wall ms
+/// between boundaries), from the UAV's position then. Exact up to the lat/lon
+/// rounding of the messages (1e-7° ≈ 1 cm) and the ms rounding of the stamps.
+#[test]
+fn guided_plans_start_where_the_uav_will_be_when_they_arrive() {
+    use mavlink::dialects::ardupilotmega::*;
+    let s = short("fence = false\n", "guided");
+    let frame = s.geo.as_ref().unwrap().frame();
+    let mut session = Session::new(&s, None, 0).unwrap();
+    let q0 = [[60.0, 60.0], [300.0, 100.0]];
+    let v = [[4.0, 3.0], [-3.0, 4.0]]; // m/s east, north
+    let at = |i: usize, t: f64| [q0[i][0] + v[i][0] * t, q0[i][1] + v[i][1] * t];
+    let (flags, custom) = spillsense::live::modes::mode_for(
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        MavType::MAV_TYPE_QUADROTOR,
+        spillsense::live::CommandMode::Guided,
+    );
+    let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: custom,
+        mavtype: MavType::MAV_TYPE_QUADROTOR,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode: flags | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    let fix = |i: usize, t: f64| {
+        let (lat, lon) = frame.to_geodetic(at(i, t));
+        let en = frame.velocity_to_east_north(lat, lon, v[i]);
+        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            time_boot_ms: (t * 1000.0).round() as u32,
+            lat: (lat * 1e7).round() as i32,
+            lon: (lon * 1e7).round() as i32,
+            vx: (en[1] * 100.0).round() as i16,
+            vy: (en[0] * 100.0).round() as i16,
+            ..Default::default()
+        })
+    };
+    let mut busy_until = 0u64; // wall ms the last replan ended
+    let mut replans: Vec<f64> = Vec::new(); // the session clock at each replan
+    let mut checked = 0;
+    for step in 0..=250 {
+        let t = step as f64 * 0.1;
+        let wall = ((t * 100.0).round() as u64).max(busy_until);
+        for sys in [1u8, 2] {
+            if step % 10 == 0 {
+                feed_from(&mut session, wall, sys, &heartbeat);
+            }
+            feed_from(&mut session, wall, sys, &fix(sys as usize - 1, t));
+        }
+        if session.latency.len() > replans.len() {
+            replans.push(session.clock_t);
+            busy_until = wall + 200;
+            if replans.len() >= 2 {
+                for (i, veh) in session.vehicles.iter().enumerate() {
+                    let g = veh.good.as_ref().expect("a guided plan");
+                    let (ts, qs) = g.leg_start;
+                    let lead = ts - session.clock_t;
+                    assert!((lead - 2.0).abs() < 1e-6, "UAV {i}: lead {lead} s");
+                    let want = at(i, ts);
+                    let d = ((qs[0] - want[0]).powi(2) + (qs[1] - want[1]).powi(2)).sqrt();
+                    assert!(d < 0.05, "UAV {i}: leg starts {d} m from where it is at {ts}");
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 4, "{checked} replans checked ({replans:?})");
 }

@@ -162,20 +162,27 @@ fn meta_state_and_series_serve_what_the_run_wrote() {
     }
 
     // The state at t = 5 s, against fields.json, timeseries.csv and plans.csv.
-    let fields: Value =
+    let fields = spillsense::rundir::read_fields(&dir.join("adaptive")).unwrap();
+    // On disk the frames are in frames.jsonl, one per line, none in fields.json.
+    let header: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("adaptive/fields.json")).unwrap())
             .unwrap();
+    assert!(header.get("frames").is_none(), "frames inside fields.json");
+    let lines = std::fs::read_to_string(dir.join("adaptive/frames.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), ft.len());
     let (st, state) = get(&format!("{base}api/state?strategy=adaptive&t=5"));
     assert_eq!(st, 200, "{state}");
     assert_eq!(state["t_requested"], 5.0);
     let k = t_csv.iter().position(|&t| (t - 5.0).abs() < 1e-6).unwrap();
     assert_eq!(state["t"].as_f64().unwrap(), t_csv[k]);
-    let frame = fields["frames"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|f| (f["t"].as_f64().unwrap() - 5.0).abs() < 1e-6)
-        .unwrap();
+    let frame = serde_json::to_value(
+        fields
+            .frames
+            .iter()
+            .find(|f| (f.t - 5.0).abs() < 1e-6)
+            .unwrap(),
+    )
+    .unwrap();
     assert_eq!(state["field_t"], frame["t"]);
     for name in ["estimate", "std_error", "concentration", "chi3"] {
         assert_eq!(
@@ -380,7 +387,7 @@ fn nothing_outside_the_run_directory_is_ever_served() {
         // So is one file of a strategy folder that links out.
         std::fs::remove_file(run.join("evil")).unwrap();
         std::fs::create_dir(run.join("static")).unwrap();
-        for f in ["timeseries.csv", "plans.csv"] {
+        for f in ["timeseries.csv", "plans.csv", "frames.jsonl"] {
             std::fs::copy(dir.join("static").join(f), run.join("static").join(f)).unwrap();
         }
         std::fs::copy(dir.join("static/fields.json"), outside.join("fields.json")).unwrap();
@@ -423,7 +430,7 @@ fn a_writer_in_the_run_directory_drives_server_sent_events_and_drop_stops() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("live");
     std::fs::create_dir_all(run.join("static")).unwrap();
-    for f in ["timeseries.csv", "fields.json", "plans.csv"] {
+    for f in ["timeseries.csv", "fields.json", "frames.jsonl", "plans.csv"] {
         std::fs::copy(run_dir().join("static").join(f), run.join("static").join(f)).unwrap();
     }
     let h = spawn(run.clone(), settings()).unwrap();
@@ -441,7 +448,7 @@ fn a_writer_in_the_run_directory_drives_server_sent_events_and_drop_stops() {
     // Another strategy appears, written atomically (a folder renamed into place).
     let staging = tmp.path().join(".staging");
     std::fs::create_dir(&staging).unwrap();
-    for f in ["timeseries.csv", "fields.json", "plans.csv"] {
+    for f in ["timeseries.csv", "fields.json", "frames.jsonl", "plans.csv"] {
         std::fs::copy(run_dir().join("adaptive").join(f), staging.join(f)).unwrap();
     }
     std::fs::rename(&staging, run.join("adaptive")).unwrap();

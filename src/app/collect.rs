@@ -4,17 +4,6 @@ use crate::io::csv_table::record_line;
 use crate::planning::PlanStatus;
 use crate::simulation::{Observe, RunInfo, Snapshot, StepRecord};
 
-/// The columns of `plans.csv`; `plans` is `m:n m:n … | m:n …` (the areas of steps
-/// `1..N_H` per UAV), `note` is quoted when it holds a comma, a quote or a newline.
-pub const PLANS_HEADER: [&str; 6] = [
-    "t",
-    "status",
-    "cost_seconds",
-    "plan_seconds",
-    "plans",
-    "note",
-];
-
 #[derive(Default)]
 pub struct Collector {
     pub csv: String,
@@ -26,6 +15,8 @@ pub struct Collector {
     pub plan_log: String,
     /// The raw cost map of every plan, with its time.
     pub cost_maps: Vec<(f64, crate::costmap::CostMap)>,
+    /// UAVs of the run (a row each per replan in `plans.csv`).
+    pub n_uavs: usize,
     /// With a geographic frame the time series also carries `lat_i, lon_i` per UAV.
     pub frame: Option<crate::geo::LocalFrame>,
     /// What `fields.json` holds (field snapshots every `D_t`, θ̂'s σ, source positions).
@@ -79,7 +70,8 @@ impl Observe for Collector {
         h.extend((1..=info.n_theta).map(|i| format!("theta_var_factor_{i}")));
         self.csv = record_line(&h);
         self.theta_err = vec![Vec::new(); info.n_theta];
-        self.plan_log = record_line(PLANS_HEADER);
+        self.plan_log = crate::rundir::plans_header();
+        self.n_uavs = info.n_uavs;
         self.fields.init(info);
     }
 
@@ -115,24 +107,21 @@ impl Observe for Collector {
         if let Some(c) = &ev.cost {
             self.cost_maps.push((t, c.clone()));
         }
-        let plans: Vec<String> = ev
-            .plans
-            .iter()
-            .map(|p| {
-                p.iter()
-                    .map(|a| format!("{}:{}", a.0, a.1))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            })
-            .collect();
-        self.plan_log.push_str(&record_line([
-            t.to_string(),
-            status_name(ev.status.as_ref()),
-            format!("{:.4}", ev.cost_seconds),
-            format!("{:.4}", ev.plan_seconds),
-            plans.join(" | "),
-            ev.note.clone(),
-        ]));
+        let row = crate::rundir::PlanRow {
+            t,
+            status: status_name(ev.status.as_ref()),
+            source: ev.source.map_or("none", crate::rundir::source_name).into(),
+            cost_seconds: Some(ev.cost_seconds),
+            plan_seconds: Some(ev.plan_seconds),
+            areas: ev
+                .plans
+                .iter()
+                .map(|p| p.iter().map(|a| (a.0, a.1)).collect())
+                .collect(),
+            note: ev.note.clone(),
+        };
+        self.plan_log
+            .push_str(&crate::rundir::plan_lines(&row, self.n_uavs));
     }
 
     fn observe_snapshot(&mut self, snap: &Snapshot) {

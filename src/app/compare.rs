@@ -169,11 +169,9 @@ pub fn write_outputs(
             files.push(p);
         }
         // The map's snapshots (`spillsense serve`): see `rundir::fields`.
-        let p = dir.join("fields.json");
-        let text = serde_json::to_string(&r.collected.fields.doc)
-            .map_err(|e| AppError::Output(e.to_string()))?;
-        write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
-        files.push(p);
+        crate::rundir::FieldsWriter::default().write(&dir, &r.collected.fields.doc)?;
+        files.push(dir.join(crate::rundir::FRAMES_FILE));
+        files.push(dir.join(crate::rundir::FIELDS_FILE));
         if s.strategies.write_cost_maps && !r.collected.cost_maps.is_empty() {
             let cdir = dir.join("costmaps");
             ensure_dir(&cdir)?;

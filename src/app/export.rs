@@ -2,9 +2,9 @@
 //! for ground-control software.
 //!
 //! Input: `RUN_DIR/<strategy>/timeseries.csv` (columns `t`, …, `x_i, y_i`, … in grid
-//! metres; a blank pair is no position then) and `RUN_DIR/<strategy>/plans.csv`
-//! (`run`'s `t,status,…,plans,note`, `plans` = `m:n m:n … | m:n …`, the areas of steps
-//! `1..N_H` per UAV; or `live`'s `t,uav,status,source,areas`, a row per UAV), and the
+//! metres; a blank pair is no position then) and `RUN_DIR/<strategy>/plans.csv` (a row
+//! per replan and UAV with the areas of steps `1..N_H`, [`crate::rundir`]'s one layout
+//! for `run` and `live`; older run directories' layouts are read too), and the
 //! scenario (from `RUN_DIR/scenario.toml` in [`export_run_dir`]). A `live` run
 //! directory exports from its `live/` folder. The grid frame is the scenario's
 //! `[geo]`: WGS84 azimuthal-equidistant about `origin`, x east and y north rotated by

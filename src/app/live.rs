@@ -156,6 +156,8 @@ pub fn session_report(s: &Session, out: &Path) -> String {
     for (k, v) in &s.counters.0 {
         let _ = writeln!(r, "  {k}: {v}");
     }
+    let (bytes, file) = s.largest_write();
+    let _ = writeln!(r, "largest single write: {bytes} bytes ({file})");
     let _ = writeln!(r, "outputs in {}", out.display());
     r
 }

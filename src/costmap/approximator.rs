@@ -283,15 +283,7 @@ pub fn cost_map(
     let plan = Plan::new(settings, input)?;
     let (n, p) = (plan.n, plan.n_theta);
     let dim = n + p;
-    let needs_prior = matches!(
-        measure,
-        Measure::InverseSigmaMinPrior
-            | Measure::LogDet
-            | Measure::TraceInverse
-            | Measure::ThetaPosteriorTrace
-            | Measure::ThetaTraceLogDet
-    );
-    let prior = if needs_prior {
+    let prior = if measure.needs_prior() {
         prior_information(settings, input)?
     } else {
         Mat::zeros(0, 0)

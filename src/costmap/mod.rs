@@ -27,5 +27,5 @@ pub use map::{Area, CostMap, CostMapError};
 pub use measure::Spectrum;
 pub use plot::write_cost_map_pngs;
 pub use settings::{
-    CostEngine, CostMapSettings, GramianReference, Measure, AUTO_GRAMIAN_MAX_STATES,
+    CostEngine, CostMapSettings, FilterForm, GramianReference, Measure, AUTO_GRAMIAN_MAX_STATES,
 };

@@ -30,6 +30,48 @@ pub enum Measure {
     ThetaTraceLogDet,
 }
 
+/// What the filter engine (`costmap::filter`) computes for a measure: the leak-rate
+/// posterior trace `tr(Σ_θ)`, the log-determinant, their blend, or the sensitivity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FilterForm {
+    ThetaTrace,
+    LogDet,
+    /// `(1 − β)·Û(tr) + β·Û(log det)` of [`Measure::ThetaTraceLogDet`].
+    Blend,
+    Sensitivity,
+}
+
+impl Measure {
+    /// Whether the Gramian form adds the observer's prior information
+    /// `Π = blkdiag(P₃(t₀)⁻¹, Σ_θ(t₀)⁻¹)` to `W̃` (the measures of the predicted
+    /// posterior); the others read `W̃` (or `Ψ`) alone.
+    pub fn needs_prior(self) -> bool {
+        match self {
+            Measure::InverseSigmaMinPrior
+            | Measure::LogDet
+            | Measure::TraceInverse
+            | Measure::ThetaPosteriorTrace
+            | Measure::ThetaTraceLogDet => true,
+            Measure::InverseSigmaMin | Measure::ThetaBlockMinEig | Measure::Sensitivity => false,
+        }
+    }
+
+    /// The filter engine's form of this measure, or `None` when only the Gramian
+    /// engine computes it (a spectrum or the whole inverse, which the filter never forms).
+    pub fn filter_form(self) -> Option<FilterForm> {
+        match self {
+            Measure::ThetaTraceLogDet => Some(FilterForm::Blend),
+            Measure::ThetaPosteriorTrace => Some(FilterForm::ThetaTrace),
+            Measure::LogDet => Some(FilterForm::LogDet),
+            Measure::Sensitivity => Some(FilterForm::Sensitivity),
+            Measure::InverseSigmaMin
+            | Measure::InverseSigmaMinPrior
+            | Measure::TraceInverse
+            | Measure::ThetaBlockMinEig => None,
+        }
+    }
+}
+
 /// Which time the future part of (39) is referred to.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

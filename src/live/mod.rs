@@ -16,7 +16,8 @@
 //! - `session.rs`: the deterministic loop, event → assimilate / replan / send; the
 //!   observer (18)–(24), (33)–(34) on vehicle time with one point row (9) per reading.
 //! - `replan.rs`: the cost map (35)–(41) and plan (42) every `D_t`, missions and guided
-//!   targets, the recorded planner outcomes.
+//!   targets, the recorded planner outcomes; `lead.rs`: when a plan takes effect on
+//!   board, so its first leg starts where the UAV will be.
 //! - `outputs.rs`: the run directory, atomically; `log.rs`: the JSON-lines log.
 //! - `driver.rs`: the links and a clock around a session (`poll` at a given wall
 //!   time; `run` on the wall clock); `replay.rs`.
@@ -30,6 +31,7 @@
 //! by its time budget, is recorded in the log and reused by replay (see `replan.rs`).
 mod clock;
 pub mod fence;
+mod lead;
 mod link;
 pub mod log;
 #[allow(deprecated)] // legacy MISSION_REQUEST is answered on purpose

@@ -5,27 +5,32 @@
 //! (CF-1.8: `ĉ` and its standard error `sqrt(diag P₃)` every `D_t`, with
 //! `geo.start_time`), per UAV `uav<i>.last.plan` (the last delivered mission, QGC;
 //! `export-mission` writes the executed sequence as `uav<i>.plan`, as for `run`) and
-//! `counters.json` (refused input by kind, uploads, lost/rejoined), `fields.json` (the
-//! map's fields, [`crate::rundir::FieldsDoc`], without truth); `DIR/scenario.toml`.
-//! Every file is written atomically (temporary name, then rename), so a reader such as
-//! `spillsense serve` never sees half a file, with one exception sized for a real area:
-//! `estimate.csv` (a row of `n` values every record step, about 120 kB a row on 10⁴
-//! nodes) is written whole once and then only appended to, whole rows at a time, and
-//! the rows already on disk are not kept in memory. The files whose size grows with `n`
-//! times the frames (`fields.json`, `estimate.nc`, `tracks.nc`) are rewritten only when
-//! a frame was added (every `D_t`) and at the end, not at every write. Nothing in them
-//! depends on the wall clock except through logged event times, so `replay` writes the
-//! same bytes.
+//! `counters.json` (refused input by kind, uploads, lost/rejoined), `fields.json` and `frames.jsonl` (the map's fields, [`crate::rundir`],
+//! without truth); `DIR/scenario.toml`.
+//!
+//! A write costs what changed, not the run, so that a 10⁴-node area can be flown:
+//! - the small files (time series, plans, uploads, counters, `fields.json` without its
+//!   frames) are replaced atomically (temporary name, then rename), so a reader such as
+//!   `spillsense serve` never sees half a file;
+//! - `estimate.csv` (a row of `n` values every record step, about 120 kB a row on 10⁴
+//!   nodes) and `frames.jsonl` (`ĉ` and its standard error every `D_t`, about 400 kB a
+//!   frame on 10⁴ nodes) are written whole once and then only appended to, whole rows
+//!   and frames at a time (a reader leaves a last line without its newline);
+//! - `estimate.nc` and `tracks.nc`, whose every write would hold every frame, are
+//!   written when the run ends (`run` writes them at the end too); during the flight
+//!   `estimate.csv` and the map carry the same estimate.
+//!
+//! Nothing depends on the wall clock except through logged event times, so `replay`
+//! writes the same bytes.
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::mission::UploadOutcome;
 use super::registry::UploadKind;
 use super::session::Session;
-use crate::costmap::Area;
 use crate::io::mission::{write_qgc_plan, UavMission};
 use crate::report::write_atomic;
-use crate::rundir::{EstimateRecorder, FieldFrame, FieldLog, FieldsDoc};
+use crate::rundir::{EstimateRecorder, FieldFrame, FieldLog, FieldsDoc, FieldsWriter};
 use crate::scenario::Scenario;
 
 /// The outputs in memory.
@@ -43,14 +48,23 @@ pub struct Outputs {
 }
 
 /// What [`Session::write_outputs`] has written so far.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Written {
     /// `estimate.csv` exists with its header; `estimate_csv` holds only newer rows.
     pub estimate_csv: bool,
-    /// Field frames in the last `fields.json`, `estimate.nc`; `None` before the first.
-    pub frames: Option<usize>,
-    /// Whether the last write was the finished run's.
-    pub finished: bool,
+    /// `fields.json` and the frames in `frames.jsonl`.
+    pub fields: FieldsWriter,
+    /// The largest single write so far, bytes, and its file's name.
+    pub largest: (usize, String),
+}
+
+impl Written {
+    fn note(&mut self, bytes: usize, path: &Path) {
+        if bytes > self.largest.0 {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            self.largest = (bytes, name.unwrap_or_default());
+        }
+    }
 }
 
 impl Outputs {
@@ -72,7 +86,7 @@ impl Outputs {
         estimates.tracks = vec![Vec::new(); n_uavs];
         Self {
             timeseries: ts,
-            plans: "t,uav,status,source,areas\n".into(),
+            plans: crate::rundir::plans_header(),
             uploads: "plan,uav,kind,outcome,wall_ms\n".into(),
             estimate_csv: est,
             written: Written::default(),
@@ -87,14 +101,10 @@ impl Outputs {
         }
     }
 
-    pub fn plan_row(&mut self, t: f64, uav: usize, status: &str, source: &str, plan: &[Area]) {
-        let areas: Vec<String> = plan.iter().map(|a| format!("{}:{}", a.0, a.1)).collect();
-        let _ = writeln!(
-            self.plans,
-            "{t},{},{status},{source},{}",
-            uav + 1,
-            areas.join(" ")
-        );
+    /// One replan's rows of `plans.csv` (a row per UAV; `crate::rundir::plan_lines`).
+    pub fn plan_rows(&mut self, row: &crate::rundir::PlanRow) {
+        self.plans
+            .push_str(&crate::rundir::plan_lines(row, self.fields.n_uavs));
     }
 
     pub fn upload_row(
@@ -124,6 +134,11 @@ impl Outputs {
 }
 
 impl Session {
+    /// The largest single write of the run so far: bytes and the file's name.
+    pub fn largest_write(&self) -> (usize, &str) {
+        (self.out.written.largest.0, &self.out.written.largest.1)
+    }
+
     /// One row of the time series (and the estimate every `D_t`) at `t`.
     pub(super) fn record_row(&mut self, t: f64) {
         let t = (t * 1e9).round() / 1e9;
@@ -191,10 +206,30 @@ impl Session {
         self.dirty = true;
     }
 
-    /// The last write of a run (or `replay`'s only one): every file, the large ones too.
+    /// The last write of a run (or `replay`'s only one): the appended files catch up,
+    /// the others are replaced, and the NetCDF files are written.
     pub fn write_final_outputs(&mut self, dir: &Path) -> Result<Vec<PathBuf>, String> {
-        self.out.written.frames = None;
-        self.write_outputs(dir)
+        let mut files = self.write_outputs(dir)?;
+        let sub = dir.join("live");
+        if self.s.geo.as_ref().is_some_and(|g| g.start_time.is_some())
+            && cfg!(feature = "netcdf")
+            && !self.out.estimates.times.is_empty()
+        {
+            let f = crate::rundir::write_estimates_created(
+                &sub,
+                &self.s,
+                &self.out.estimates,
+                "spillsense live",
+                Some(self.started_unix_s),
+            )
+            .map_err(|e| e.to_string())?;
+            for p in &f {
+                let bytes = std::fs::metadata(p).map_or(0, |m| m.len() as usize);
+                self.out.written.note(bytes, p);
+            }
+            files.extend(f);
+        }
+        Ok(files)
     }
 
     /// Write the run directory `dir` (atomically, file by file; module docs).
@@ -207,7 +242,9 @@ impl Session {
         std::fs::create_dir_all(&sub).map_err(io(&sub))?;
         let mut files = Vec::new();
         let p = dir.join("scenario.toml");
-        write_atomic(&p, self.s.to_toml().as_bytes()).map_err(io(&p))?;
+        let text = self.s.to_toml();
+        write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        self.out.written.note(text.len(), &p);
         files.push(p);
         for (name, text) in [
             ("timeseries.csv", &self.out.timeseries),
@@ -216,6 +253,7 @@ impl Session {
         ] {
             let p = sub.join(name);
             write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+            self.out.written.note(text.len(), &p);
             files.push(p);
         }
         let p = sub.join("estimate.csv");
@@ -231,19 +269,44 @@ impl Session {
                 .and_then(|mut f| f.write_all(self.out.estimate_csv.as_bytes()))
                 .map_err(io(&p))?;
         }
+        self.out.written.note(self.out.estimate_csv.len(), &p);
         self.out.estimate_csv.clear();
         files.push(p);
-        let frames = self.out.fields.frames.len();
-        let fresh = self.out.written.frames != Some(frames)
-            || (self.finished && !self.out.written.finished);
-        self.out.written.frames = Some(frames);
-        self.out.written.finished = self.finished;
-        let p = sub.join("fields.json");
-        if fresh {
-            let text = serde_json::to_string(&self.out.fields).map_err(|e| e.to_string())?;
-            write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        let bytes = self
+            .out
+            .written
+            .fields
+            .write(&sub, &self.out.fields)
+            .map_err(|e| e.to_string())?;
+        self.out
+            .written
+            .note(bytes, &sub.join(crate::rundir::FRAMES_FILE));
+        files.push(sub.join(crate::rundir::FRAMES_FILE));
+        files.push(sub.join(crate::rundir::FIELDS_FILE));
+        files.push(self.write_counters(&sub)?);
+        for (i, v) in self.vehicles.iter().enumerate() {
+            if let Some(g) = v.good.as_ref().filter(|g| !g.waypoints.is_empty()) {
+                let home = v.fixes.front().map_or(g.waypoints[0].1, |f| f.q);
+                let p = sub.join(format!("uav{}.last.plan", i + 1));
+                write_qgc_plan(
+                    &p,
+                    &UavMission {
+                        home,
+                        waypoints: &g.waypoints,
+                    },
+                    &self.frame,
+                    &self.grid,
+                    &self.s.mission.settings(),
+                )
+                .map_err(|e| e.to_string())?;
+                files.push(p);
+            }
         }
-        files.push(p);
+        Ok(files)
+    }
+
+    /// `counters.json`: the counters and each vehicle's state now.
+    fn write_counters(&mut self, sub: &Path) -> Result<PathBuf, String> {
         let lost: Vec<bool> = self.vehicles.iter().map(|v| v.lost).collect();
         let delivered: Vec<Option<usize>> = self
             .vehicles
@@ -265,41 +328,7 @@ impl Session {
         });
         let p = sub.join("counters.json");
         let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
-        write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
-        files.push(p);
-        if fresh
-            && self.s.geo.as_ref().is_some_and(|g| g.start_time.is_some())
-            && cfg!(feature = "netcdf")
-            && !self.out.estimates.times.is_empty()
-        {
-            let f = crate::rundir::write_estimates_created(
-                &sub,
-                &self.s,
-                &self.out.estimates,
-                "spillsense live",
-                Some(self.started_unix_s),
-            )
-            .map_err(|e| e.to_string())?;
-            files.extend(f);
-        }
-        for (i, v) in self.vehicles.iter().enumerate() {
-            if let Some(g) = v.good.as_ref().filter(|g| !g.waypoints.is_empty()) {
-                let home = v.fixes.front().map_or(g.waypoints[0].1, |f| f.q);
-                let p = sub.join(format!("uav{}.last.plan", i + 1));
-                write_qgc_plan(
-                    &p,
-                    &UavMission {
-                        home,
-                        waypoints: &g.waypoints,
-                    },
-                    &self.frame,
-                    &self.grid,
-                    &self.s.mission.settings(),
-                )
-                .map_err(|e| e.to_string())?;
-                files.push(p);
-            }
-        }
-        Ok(files)
+        write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+        Ok(p)
     }
 }

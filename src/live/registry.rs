@@ -41,6 +41,9 @@ pub struct SentPlan {
     /// Timed waypoints (s, local m), for the mission files.
     pub waypoints: Vec<(f64, [f64; 2])>,
     pub items: Vec<mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA>,
+    /// Where and when (s, local m) the first leg starts: the UAV's predicted position
+    /// at the plan's delivery (`lead.rs`).
+    pub leg_start: (f64, [f64; 2]),
 }
 
 /// Where a vehicle's geofence stands (`fence.rs`).
@@ -124,6 +127,18 @@ impl Vehicle {
             a.q[0] + w * (b.q[0] - a.q[0]),
             a.q[1] + w * (b.q[1] - a.q[1]),
         ])
+    }
+
+    /// Position at vehicle time `t`, extrapolated past the last fix with its velocity for
+    /// up to `max_s` (a plan's predicted delivery time, `lead.rs`); else as
+    /// [`Self::position_at`].
+    pub fn position_ahead(&self, t: f64, max_s: f64) -> Option<[f64; 2]> {
+        let last = self.fixes.back()?;
+        let d = t - last.t;
+        if d > MAX_EXTRAPOLATION_S && d <= max_s {
+            return Some([last.q[0] + d * last.r[0], last.q[1] + d * last.r[1]]);
+        }
+        self.position_at(t)
     }
 
     /// Latest vehicle time heard from (s).

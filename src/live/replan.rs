@@ -144,6 +144,7 @@ impl Session {
     /// Replan `j` at `t = j D_t`.
     pub(super) fn replan(&mut self, j: usize, t: f64) {
         let boundary_ms = self.now_ms;
+        self.lead.boundary(boundary_ms, self.clock_t);
         // Heard, not lost, armed and in a mode that follows our commands (`modes.rs`);
         // the others wait for a later replan.
         let waiting: Vec<usize> = self
@@ -206,15 +207,34 @@ impl Session {
             self.vehicles[*i].previous_start = Some(*s);
         }
         let status = outcome.status.name();
-        let source = format!("{:?}", outcome.source).to_lowercase();
+        let source = crate::rundir::source_name(outcome.source);
+        let lead_s = self.lead.lead_s();
         self.decision(json!({"plan": j, "t": t, "status": status, "source": source,
-            "uavs": active.iter().map(|a| a.0).collect::<Vec<_>>(), "plans": outcome.plans, "wall_ms": boundary_ms}));
+            "uavs": active.iter().map(|a| a.0).collect::<Vec<_>>(), "plans": outcome.plans, "wall_ms": boundary_ms,
+            "lead_s": lead_s}));
         self.latency.push((j, boundary_ms, None));
-        if outcome.plans.len() != active.len() {
+        let planned = outcome.plans.len() == active.len();
+        let mut areas = vec![Vec::new(); self.vehicles.len()];
+        if planned {
+            for ((i, _), plan) in active.iter().zip(&outcome.plans) {
+                areas[*i] = plan.iter().map(|a| (a.0, a.1)).collect();
+            }
+        }
+        // Wall times are not measured here (the session is a function of its events;
+        // the log's wall stamps and the latency summary say how long it took).
+        self.out.plan_rows(&crate::rundir::PlanRow {
+            t,
+            status: status.to_string(),
+            source: crate::rundir::source_name(outcome.source).into(),
+            cost_seconds: None,
+            plan_seconds: None,
+            areas,
+            note: String::new(),
+        });
+        if !planned {
             return;
         }
         for ((i, q), plan) in active.iter().zip(&outcome.plans) {
-            self.out.plan_row(t, *i, status, &source, plan);
             let sent = self.sent_plan(j, t, *i, *q, plan);
             self.deliver(*i, sent);
         }
@@ -347,7 +367,8 @@ impl Session {
         // The first leg starts where the UAV is now (the session clock, `assimilation_lag_s`
         // after the boundary) and keeps the plan's time: area 1 at `t + D_t`, as the
         // closed loop's reference reaches it.
-        let (mut prev, mut leg_t) = self.first_leg(i, t, q);
+        let (start_t, start_q, mut leg_t) = self.first_leg(i, t, q);
+        let mut prev = start_q;
         let mut waypoints = Vec::new();
         for (k, a) in plan.iter().enumerate() {
             let c = [self.d_xy() * a.0 as f64, self.d_xy() * a.1 as f64];
@@ -368,18 +389,23 @@ impl Session {
             areas: plan.to_vec(),
             waypoints,
             items,
+            leg_start: (start_t, start_q),
         }
     }
 
     /// Where UAV `i` is when plan `t`'s first leg starts, and the time left to reach
-    /// area 1 at `t + D_t`: the session clock `T` (the latest vehicle time heard) is
-    /// `assimilation_lag_s` or more past `t`, and the UAV has flown on meanwhile. The
-    /// leg keeps at least `D_t / 4` (a clock far ahead of `t` must not ask for a sprint).
-    fn first_leg(&self, i: usize, t: f64, q_at_t: [f64; 2]) -> ([f64; 2], f64) {
+    /// area 1 at `t + D_t`. The leg starts at the plan's predicted delivery, the session
+    /// clock `T` (the latest vehicle time heard, `assimilation_lag_s` or more past `t`)
+    /// plus the lead `ℓ` the last deliveries took (`lead.rs`), from the UAV's position
+    /// then (its last fix flown on with its velocity). The leg keeps at least `D_t / 4`
+    /// (a clock far ahead of `t` must not ask for a sprint).
+    fn first_leg(&self, i: usize, t: f64, q_at_t: [f64; 2]) -> (f64, [f64; 2], f64) {
         let d_t = self.s.costmap.dt_plan;
-        let now = self.clock_t.clamp(t, t + 0.75 * d_t);
-        let q = self.vehicles[i].position_at(now).unwrap_or(q_at_t);
-        (q, t + d_t - now)
+        let now = (self.clock_t + self.lead.lead_s()).clamp(t, t + 0.75 * d_t);
+        let q = self.vehicles[i]
+            .position_ahead(now, 0.75 * d_t)
+            .unwrap_or(q_at_t);
+        (now, q, t + d_t - now)
     }
 
     /// Start (or replace) the upload of `plan` to UAV `i`.
@@ -405,14 +431,15 @@ impl Session {
     /// Guided: the next area with the speed to reach it at `t + D_t`, as ArduPilot's
     /// `SET_POSITION_TARGET_GLOBAL_INT` or PX4's `MAV_CMD_DO_REPOSITION` (`COMMAND_INT`).
     /// Delivery is not confirmed (the log says so; PX4's `COMMAND_ACK` is not awaited).
-    fn guided(&mut self, i: usize, plan: SentPlan) {
+    fn guided(&mut self, i: usize, mut plan: SentPlan) {
         let Some(&(_, c)) = plan.waypoints.first() else {
             return;
         };
         let v = &self.live.vehicles[i];
         let (lat, lon) = self.frame.to_geodetic(c);
-        let q_at_t = self.vehicles[i].position_at(plan.t).unwrap_or(c);
-        let (q, leg_t) = self.first_leg(i, plan.t, q_at_t);
+        // Now (a plan held back by its fence's upload is sent later than it was made).
+        let (start_t, q, leg_t) = self.first_leg(i, plan.t, plan.leg_start.1);
+        plan.leg_start = (start_t, q);
         let en = self.frame.velocity_to_east_north(
             lat,
             lon,

@@ -94,6 +94,8 @@ pub struct Session {
     pub observer_error: Option<ObserverError>,
     /// Per replan: (index, wall ms at the D_t boundary, wall ms of the last ack).
     pub latency: Vec<(usize, u64, Option<u64>)>,
+    /// How far past the session clock a plan takes effect (`lead.rs`).
+    pub(super) lead: super::lead::DeliveryLead,
     /// UTC start of the live run, Unix s (from the log's header in a replay).
     pub started_unix_s: u64,
 }
@@ -159,6 +161,7 @@ impl Session {
             finished: false,
             observer_error: None,
             latency: Vec::new(),
+            lead: Default::default(),
             started_unix_s,
             live,
             s: s.clone(),
@@ -189,6 +192,7 @@ impl Session {
         match ev {
             Event::Tick { wall_ms } => {
                 self.now_ms = self.now_ms.max(*wall_ms);
+                self.see_delivery();
                 self.tick();
             }
             Event::End { wall_ms } => {
@@ -202,11 +206,19 @@ impl Session {
                 hex,
             } => {
                 self.now_ms = self.now_ms.max(*wall_ms);
+                self.see_delivery();
                 self.packet(*link, *verdict, hex);
                 self.tick();
             }
         }
         self.advance();
+    }
+
+    /// The first event after a replan, once no mission upload is in flight, is when
+    /// that plan took effect (`lead.rs`).
+    fn see_delivery(&mut self) {
+        let uploading = self.vehicles.iter().any(|v| v.upload.is_some());
+        self.lead.event(self.now_ms, uploading);
     }
 
     fn tick(&mut self) {

@@ -8,15 +8,33 @@
 //! Fields are vectors in the natural ordering of [`crate::grid`] (state
 //! `(n − 1) N_x + (m − 1)` is node `(m, n)` at `(m h, n h)`), positions are local
 //! metres (x east, y north, origin at the south-west corner), times are scenario
-//! seconds. `spillsense serve` reads it; any process that writes it atomically (the
-//! same schema, [`FieldsDoc`]) can drive the map.
+//! seconds. `spillsense serve` reads it; any process that writes the same two files
+//! the same way ([`FieldsWriter`]) can drive the map.
+//!
+//! Two files, so that a live run's write costs one frame, not the run: `fields.json`
+//! holds everything but the frames (rewritten atomically; its step records grow by a few
+//! hundred bytes per record step), and `frames.jsonl` the frames, one [`FieldFrame`]
+//! per line in time order, appended a whole line per write. A reader takes the complete
+//! lines and leaves a last line without its newline for the next read
+//! ([`read_new_frames`]), so it never sees half a frame, and it can read only what was
+//! appended since it last looked. (Format `spillsense-fields/1` had the frames inside
+//! `fields.json`; [`read_fields`] still reads it.)
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
+
+use super::RunDirError;
 
 use crate::scenario::Scenario;
 use crate::simulation::{RunInfo, StepRecord};
 
 /// The format tag of `fields.json`.
-pub const FIELDS_FORMAT: &str = "spillsense-fields/1";
+pub const FIELDS_FORMAT: &str = "spillsense-fields/2";
+/// The file of everything but the frames.
+pub const FIELDS_FILE: &str = "fields.json";
+/// The frames, one JSON [`FieldFrame`] per line (module docs).
+pub const FRAMES_FILE: &str = "frames.jsonl";
 
 /// The schema of `fields.json`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -41,6 +59,9 @@ pub struct FieldsDoc {
     pub source_names: Vec<String>,
     /// The true leak rates `θ`, g s⁻¹, where known (simulated runs).
     pub theta: Option<Vec<f64>>,
+    /// Every `D_t`; on disk in [`FRAMES_FILE`], not in `fields.json` (format /1 had
+    /// them here, and is still read).
+    #[serde(default, skip_serializing)]
     pub frames: Vec<FieldFrame>,
     pub steps: StepSeries,
 }
@@ -182,5 +203,175 @@ impl FieldLog {
                 self.next += 1;
             }
         }
+    }
+}
+
+/// Writes one folder's `fields.json` and `frames.jsonl` (module docs), remembering
+/// which frames are on disk already.
+#[derive(Clone, Debug, Default)]
+pub struct FieldsWriter {
+    /// Frames in `frames.jsonl`; `None` before the first write, which starts it anew.
+    on_disk: Option<usize>,
+}
+
+impl FieldsWriter {
+    /// Append the frames of `doc` not yet on disk, a line per write, then replace
+    /// `fields.json`. Returns the largest single write in bytes. A `doc` with fewer
+    /// frames than are on disk (a new run into the same folder) starts the file anew.
+    pub fn write(&mut self, dir: &Path, doc: &FieldsDoc) -> Result<usize, RunDirError> {
+        let io = |p: &Path| {
+            let p = p.display().to_string();
+            move |e: std::io::Error| RunDirError::Output(format!("{p}: {e}"))
+        };
+        let fp = dir.join(FRAMES_FILE);
+        let start = self.on_disk.filter(|&k| k <= doc.frames.len());
+        let mut file = match start {
+            Some(_) => std::fs::OpenOptions::new().append(true).open(&fp),
+            None => std::fs::File::create(&fp),
+        }
+        .map_err(io(&fp))?;
+        let mut largest = 0;
+        for f in &doc.frames[start.unwrap_or(0)..] {
+            let mut line = serde_json::to_vec(f)
+                .map_err(|e| RunDirError::Output(format!("{}: {e}", fp.display())))?;
+            line.push(b'\n');
+            file.write_all(&line).map_err(io(&fp))?;
+            largest = largest.max(line.len());
+        }
+        self.on_disk = Some(doc.frames.len());
+        let hp = dir.join(FIELDS_FILE);
+        let text = serde_json::to_string(doc)
+            .map_err(|e| RunDirError::Output(format!("{}: {e}", hp.display())))?;
+        crate::report::write_atomic(&hp, text.as_bytes()).map_err(io(&hp))?;
+        Ok(largest.max(text.len()))
+    }
+}
+
+/// The complete lines of `frames.jsonl` after byte `*offset`, parsed and appended to
+/// `into`; `*offset` moves past them. A last line without its newline is left for the
+/// next call (a writer is appending it). A file shorter than `*offset` was started
+/// anew: `into` is cleared and it is read from the start. A missing file is no frames.
+pub fn read_new_frames(
+    path: &Path,
+    offset: &mut u64,
+    into: &mut Vec<FieldFrame>,
+) -> Result<(), RunDirError> {
+    let bad = |e: String| RunDirError::Invalid(format!("{}: {e}", path.display()));
+    let mut f = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            into.clear();
+            *offset = 0;
+            return Ok(());
+        }
+        Err(e) => return Err(bad(e.to_string())),
+    };
+    let len = f.metadata().map_err(|e| bad(e.to_string()))?.len();
+    if len < *offset {
+        into.clear();
+        *offset = 0;
+    }
+    f.seek(SeekFrom::Start(*offset))
+        .map_err(|e| bad(e.to_string()))?;
+    let mut buf = Vec::new();
+    f.read_to_end(&mut buf).map_err(|e| bad(e.to_string()))?;
+    let complete = buf.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut line_no = into.len();
+    for line in buf[..complete]
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+    {
+        line_no += 1;
+        let frame: FieldFrame =
+            serde_json::from_slice(line).map_err(|e| bad(format!("line {line_no}: {e}")))?;
+        into.push(frame);
+    }
+    *offset += complete as u64;
+    Ok(())
+}
+
+/// `fields.json` of `dir` with its frames: from `frames.jsonl`, or inline (format /1).
+pub fn read_fields(dir: &Path) -> Result<FieldsDoc, RunDirError> {
+    let hp = dir.join(FIELDS_FILE);
+    let text = std::fs::read_to_string(&hp)
+        .map_err(|e| RunDirError::Invalid(format!("{}: {e}", hp.display())))?;
+    let mut doc: FieldsDoc = serde_json::from_str(&text)
+        .map_err(|e| RunDirError::Invalid(format!("{}: {e}", hp.display())))?;
+    if doc.format != "spillsense-fields/1" {
+        let mut offset = 0;
+        read_new_frames(&dir.join(FRAMES_FILE), &mut offset, &mut doc.frames)?;
+    }
+    Ok(doc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(t: f64) -> FieldFrame {
+        FieldFrame {
+            t,
+            estimate: vec![t, 2.0 * t],
+            std_error: vec![1.0, 0.5],
+            ..FieldFrame::default()
+        }
+    }
+
+    /// The writer appends, the reader takes whole lines from where it stopped, leaves a
+    /// half-written line for later, and starts again on a file that was started anew.
+    #[test]
+    fn frames_are_appended_and_read_incrementally() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut doc = FieldsDoc {
+            format: FIELDS_FORMAT.into(),
+            frames: vec![frame(0.0), frame(5.0)],
+            ..FieldsDoc::default()
+        };
+        let mut w = FieldsWriter::default();
+        w.write(dir.path(), &doc).unwrap();
+        let fp = dir.path().join(FRAMES_FILE);
+        let (mut off, mut got) = (0, Vec::new());
+        read_new_frames(&fp, &mut off, &mut got).unwrap();
+        assert_eq!(got, doc.frames);
+        let first = std::fs::read(&fp).unwrap();
+        assert_eq!(off, first.len() as u64);
+
+        doc.frames.push(frame(10.0));
+        w.write(dir.path(), &doc).unwrap();
+        let all = std::fs::read(&fp).unwrap();
+        assert_eq!(&all[..first.len()], &first[..], "rewritten, not appended");
+        // A writer half-way through the next line.
+        let mut f = std::fs::OpenOptions::new().append(true).open(&fp).unwrap();
+        f.write_all(br#"{"t":15.0,"estim"#).unwrap();
+        read_new_frames(&fp, &mut off, &mut got).unwrap();
+        assert_eq!(got, doc.frames, "only the complete line is new");
+        assert_eq!(off, all.len() as u64);
+        // fields.json has no frames; read_fields puts them back.
+        let header = std::fs::read_to_string(dir.path().join(FIELDS_FILE)).unwrap();
+        assert!(!header.contains("frames"), "{header}");
+        let mut back = read_fields(dir.path());
+        assert!(back.is_ok());
+        assert_eq!(back.as_mut().unwrap().frames, doc.frames);
+
+        // A new run into the same folder: the file is shorter than the offset.
+        let fresh = FieldsDoc {
+            frames: vec![frame(0.0)],
+            ..doc.clone()
+        };
+        FieldsWriter::default().write(dir.path(), &fresh).unwrap();
+        read_new_frames(&fp, &mut off, &mut got).unwrap();
+        assert_eq!(got, fresh.frames);
+    }
+
+    /// Format /1 kept the frames inside `fields.json`; it is still read.
+    #[test]
+    fn format_1_with_inline_frames_is_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut v = serde_json::to_value(FieldsDoc::default()).unwrap();
+        v["format"] = "spillsense-fields/1".into();
+        v["frames"] = serde_json::to_value(vec![frame(0.0), frame(5.0)]).unwrap();
+        std::fs::write(dir.path().join(FIELDS_FILE), v.to_string()).unwrap();
+        let doc = read_fields(dir.path()).unwrap();
+        assert_eq!(doc.frames, vec![frame(0.0), frame(5.0)]);
     }
 }

@@ -2,18 +2,27 @@
 //! `serve`, `export-mission` and the sweeps read, in one place below every writer and
 //! reader (so `live` and `serve` need nothing from `app`).
 //!
-//! - `fields.rs`: `fields.json`, the map's fields and their recorder.
+//! - `fields.rs`: `fields.json` and `frames.jsonl`, the map's fields, their recorder,
+//!   writer and (incremental) reader.
 //! - `estimates.rs`: `estimate.nc` and `tracks.nc` (CF-1.8) and their recorder.
-//! - `tables.rs`: `timeseries.csv` positions and `plans.csv` (both layouts) read back.
+//! - `plans.rs`: `plans.csv`, one schema for every writer, and its reader (which still
+//!   reads the older layouts).
+//! - `tables.rs`: `timeseries.csv` positions read back.
 mod estimates;
 mod fields;
+mod plans;
 mod tables;
 
 pub use estimates::{write_estimates, write_estimates_created, EstimateRecorder};
 pub use fields::{
-    AreasDoc, FieldFrame, FieldLog, FieldsDoc, GeoDoc, GridDoc, StepSeries, Units, FIELDS_FORMAT,
+    read_fields, read_new_frames, AreasDoc, FieldFrame, FieldLog, FieldsDoc, FieldsWriter, GeoDoc,
+    GridDoc, StepSeries, Units, FIELDS_FILE, FIELDS_FORMAT, FRAMES_FILE,
 };
-pub use tables::{read_flown, read_plans, PlanAreas, Timed};
+pub use plans::{
+    plan_lines, plans_header, read_plan_rows, read_plans, source_name, PlanAreas, PlanRow,
+    PLANS_FILE, PLANS_HEADER,
+};
+pub use tables::{read_flown, Timed};
 
 /// What reading or writing a run directory's file can fail with.
 #[derive(Debug, thiserror::Error)]

@@ -1,6 +1,5 @@
-//! The run directory's tables read back: `timeseries.csv`'s UAV positions and
-//! `plans.csv` in both its layouts (`run`'s and `live`'s), for `export-mission`,
-//! `serve` and the tests.
+//! `timeseries.csv`'s UAV positions read back, for `export-mission`, `serve` and the
+//! tests.
 use std::path::Path;
 
 use super::RunDirError;
@@ -62,85 +61,4 @@ pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, RunDirError> {
         )));
     }
     Ok(flown)
-}
-
-/// Planned areas per UAV at one replan (1-based `(m, n)`; empty: no plan for it).
-pub type PlanAreas = Vec<Vec<(usize, usize)>>;
-
-/// `m:n m:n …` as areas; `err` names the cell.
-fn parse_areas(
-    text: &str,
-    err: impl Fn(String) -> RunDirError,
-) -> Result<Vec<(usize, usize)>, RunDirError> {
-    text.split_whitespace()
-        .map(|a| {
-            a.split_once(':')
-                .and_then(|(m, n)| Some((m.parse().ok()?, n.parse().ok()?)))
-                .ok_or_else(|| err(format!("`{a}` is not an area m:n")))
-        })
-        .collect()
-}
-
-/// Read `plans.csv`: per replan its time and the areas per UAV (empty for a failed
-/// plan). Two layouts: `run`'s (`t,status,cost_seconds,plan_seconds,plans,note`, one
-/// row per replan, `plans` = `m:n … | m:n …`) and `live`'s (`t,uav,status,source,areas`,
-/// one row per replan and UAV, UAV 1-based), grouped by time.
-pub fn read_plans(path: &Path) -> Result<Vec<(f64, PlanAreas)>, RunDirError> {
-    let table = read_table(path, true).map_err(invalid)?;
-    let time = |rec: &csv::StringRecord, line: u64, ct: usize| {
-        let ts = rec.get(ct).unwrap_or("");
-        ts.parse::<f64>()
-            .ok()
-            .filter(|t| t.is_finite())
-            .ok_or_else(|| invalid(table.error(line, Some(ct), format!("`{ts}` is not a time"))))
-    };
-    let ct = table.column(&["t"]);
-    if let (Some(ct), Some(cu), Some(ca)) = (ct, table.column(&["uav"]), table.column(&["areas"])) {
-        let mut out: Vec<(f64, PlanAreas)> = Vec::new();
-        for (line, rec) in &table.rows {
-            let t = time(rec, *line, ct)?;
-            let us = rec.get(cu).unwrap_or("");
-            let uav: usize = us.parse().ok().filter(|u| *u >= 1).ok_or_else(|| {
-                invalid(table.error(
-                    *line,
-                    Some(cu),
-                    format!("`{us}` is not a UAV number (1, 2, …)"),
-                ))
-            })?;
-            let areas = parse_areas(rec.get(ca).unwrap_or(""), |why| {
-                invalid(table.error(*line, Some(ca), why))
-            })?;
-            if out.last().is_none_or(|r| r.0 != t) {
-                out.push((t, Vec::new()));
-            }
-            let row = &mut out.last_mut().expect("pushed above").1;
-            if row.len() < uav {
-                row.resize(uav, Vec::new());
-            }
-            row[uav - 1] = areas;
-        }
-        return Ok(out);
-    }
-    let (Some(ct), Some(cp)) = (ct, table.column(&["plans"])) else {
-        return Err(bad(
-            path,
-            1,
-            "expected t,status,cost_seconds,plan_seconds,plans,note (run) or t,uav,status,source,areas (live)",
-        ));
-    };
-    let mut out = Vec::new();
-    for (line, rec) in &table.rows {
-        let t = time(rec, *line, ct)?;
-        let plans = rec.get(cp).unwrap_or("");
-        let mut per_uav = Vec::new();
-        if !plans.is_empty() {
-            for uav in plans.split('|') {
-                per_uav.push(parse_areas(uav, |why| {
-                    invalid(table.error(*line, Some(cp), why))
-                })?);
-            }
-        }
-        out.push((t, per_uav));
-    }
-    Ok(out)
 }

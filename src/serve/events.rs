@@ -12,7 +12,7 @@ use axum::extract::State;
 use axum::response::sse::{Event, KeepAlive, Sse};
 use futures_util::stream::{self, Stream};
 
-use super::run_dir::{fingerprint, load, Fingerprint};
+use super::run_dir::{fingerprint, load_since, Fingerprint};
 use super::Shared;
 
 /// The polling interval of the run directory.
@@ -37,8 +37,8 @@ pub async fn watch_run_dir(sh: Arc<Shared>, mut last: Fingerprint) {
             continue;
         }
         last = now;
-        let d = dir.clone();
-        match tokio::task::spawn_blocking(move || load(&d)).await {
+        let (d, prev) = (dir.clone(), sh.data());
+        match tokio::task::spawn_blocking(move || load_since(&d, Some(&prev))).await {
             Ok(Ok(data)) => sh.replace(data),
             // A writer between two files, or a broken file: keep what we had, say why.
             Ok(Err(e)) => sh.reload_failed(e),

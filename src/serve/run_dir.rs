@@ -1,8 +1,10 @@
 //! Reading a run directory: the output of `run`, `compare` (one sub-folder per
 //! strategy) or any process that writes the same files atomically.
 //!
-//! Per strategy folder: `timeseries.csv` (required), `fields.json`
-//! ([`crate::rundir::FieldsDoc`], required for the map) and `plans.csv` (optional). A
+//! Per strategy folder: `timeseries.csv` (required), `fields.json` and `frames.jsonl`
+//! ([`crate::rundir::FieldsDoc`], required for the map), `plans.csv` and, from `live`,
+//! `counters.json` (optional). A reload reads only the frames appended since the last
+//! ([`load_since`]). A
 //! folder that holds `timeseries.csv` itself is served as one strategy. Every file
 //! is canonicalised and must lie inside the canonical run directory: a symlink that
 //! leaves it is an error, never followed. Nothing here takes a path from a request.
@@ -10,12 +12,14 @@ use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 use crate::io::csv_table::read_table;
-use crate::rundir::{read_plans, FieldsDoc};
+use crate::rundir::{read_new_frames, FieldsDoc};
+pub use crate::rundir::PlanRow;
 
 /// The files of a strategy folder, by name.
 pub const TIMESERIES: &str = "timeseries.csv";
-pub const FIELDS: &str = "fields.json";
-pub const PLANS: &str = "plans.csv";
+pub const FIELDS: &str = crate::rundir::FIELDS_FILE;
+pub const FRAMES: &str = crate::rundir::FRAMES_FILE;
+pub const PLANS: &str = crate::rundir::PLANS_FILE;
 /// Written by `live`: each vehicle's state now (lost, waiting, its mode).
 pub const COUNTERS: &str = "counters.json";
 
@@ -63,6 +67,8 @@ pub struct RunData {
 pub struct StrategyData {
     pub name: String,
     pub fields: FieldsDoc,
+    /// Bytes of `frames.jsonl` read into `fields.frames`.
+    pub frames_offset: u64,
     pub series: Series,
     pub plans: Vec<PlanRow>,
     /// A live run's fleet now (`counters.json`); `None` for `run` and `compare`.
@@ -84,17 +90,6 @@ pub struct Series {
     pub planner_status: Vec<String>,
     /// Wall time of the latest cost map and plan, s.
     pub plan_seconds: Vec<Option<f64>>,
-}
-
-/// One row of `plans.csv`: when, how it ended, how long it took (s) and the `N_H`
-/// areas `(m, n)` (1-based) per UAV.
-#[derive(Clone, Debug, Default)]
-pub struct PlanRow {
-    pub t: f64,
-    pub status: String,
-    pub cost_seconds: Option<f64>,
-    pub plan_seconds: Option<f64>,
-    pub areas: Vec<Vec<(usize, usize)>>,
 }
 
 /// What changes when a writer replaces a file: `(path, modified, length)`.
@@ -157,7 +152,7 @@ pub fn fingerprint(root: &Path) -> Fingerprint {
     let mut out = Fingerprint::new();
     let dirs = strategy_dirs(root).unwrap_or_default();
     for (_, d) in &dirs {
-        for f in [TIMESERIES, FIELDS, PLANS] {
+        for f in [TIMESERIES, FIELDS, FRAMES, PLANS, COUNTERS] {
             let p = d.join(f);
             if let Ok(m) = std::fs::metadata(&p) {
                 out.push((p, m.modified().ok(), m.len()));
@@ -169,9 +164,16 @@ pub fn fingerprint(root: &Path) -> Fingerprint {
 
 /// Read every strategy of `root` (canonical).
 pub fn load(root: &Path) -> Result<RunData, String> {
+    load_since(root, None)
+}
+
+/// Read every strategy of `root` (canonical), each strategy's frames from where `prev`
+/// (the data read before) left off: a live run's reload reads the new frames only.
+pub fn load_since(root: &Path, prev: Option<&RunData>) -> Result<RunData, String> {
     let mut strategies = Vec::new();
     for (name, dir) in strategy_dirs(root)? {
-        strategies.push(load_strategy(root, name, &dir)?);
+        let before = prev.and_then(|p| p.strategies.iter().find(|s| s.name == name));
+        strategies.push(load_strategy(root, name, &dir, before)?);
     }
     Ok(RunData {
         dir: root.to_path_buf(),
@@ -179,7 +181,12 @@ pub fn load(root: &Path) -> Result<RunData, String> {
     })
 }
 
-fn load_strategy(root: &Path, name: String, dir: &Path) -> Result<StrategyData, String> {
+fn load_strategy(
+    root: &Path,
+    name: String,
+    dir: &Path,
+    prev: Option<&StrategyData>,
+) -> Result<StrategyData, String> {
     let ts = inside(root, &dir.join(TIMESERIES))?;
     let fp = dir.join(FIELDS);
     if !fp.exists() {
@@ -190,8 +197,24 @@ fn load_strategy(root: &Path, name: String, dir: &Path) -> Result<StrategyData, 
     }
     let fp = inside(root, &fp)?;
     let text = std::fs::read_to_string(&fp).map_err(|e| format!("{}: {e}", fp.display()))?;
-    let fields: FieldsDoc =
+    let mut fields: FieldsDoc =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", fp.display()))?;
+    // The frames: only what was appended since the last read (`rundir::fields`).
+    let mut frames_offset = 0;
+    if fields.format != "spillsense-fields/1" {
+        if let Some(p) = prev {
+            fields.frames = p.fields.frames.clone();
+            frames_offset = p.frames_offset;
+        }
+        let ff = dir.join(FRAMES);
+        if ff.exists() {
+            let ff = inside(root, &ff)?;
+            read_new_frames(&ff, &mut frames_offset, &mut fields.frames)
+                .map_err(|e| e.to_string())?;
+        } else {
+            (fields.frames, frames_offset) = (Vec::new(), 0);
+        }
+    }
     let n_cells = fields.grid.nx * fields.grid.ny;
     for f in &fields.frames {
         let bad = [Some(&f.estimate), Some(&f.std_error)]
@@ -237,6 +260,7 @@ fn load_strategy(root: &Path, name: String, dir: &Path) -> Result<StrategyData, 
     Ok(StrategyData {
         name,
         fields,
+        frames_offset,
         series,
         plans,
         fleet_now,
@@ -324,57 +348,7 @@ fn fill_unknown(p: &mut [[f64; 2]]) {
 }
 
 fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, String> {
-    let table = read_table(path, true).map_err(|e| e.to_string())?;
-    let col = |n: &str| table.headers.iter().position(|h| h == n);
-    let areas = read_plans(path).map_err(|e| e.to_string())?;
-    if let (Some(_), Some(_), Some(ct)) = (col("uav"), col("areas"), col("t")) {
-        // `live`'s layout, a row per plan and UAV: the status of each time's first row.
-        // Grouped as `read_plans` groups them: by the parsed time (it has checked
-        // every time parses).
-        let mut status: Vec<String> = Vec::new();
-        let mut last: Option<f64> = None;
-        for (_, rec) in &table.rows {
-            let t = rec.get(ct).and_then(|v| v.parse::<f64>().ok());
-            if last != t {
-                status.push(
-                    col("status")
-                        .and_then(|c| rec.get(c))
-                        .unwrap_or("")
-                        .to_string(),
-                );
-                last = t;
-            }
-        }
-        return Ok(areas
-            .into_iter()
-            .zip(status)
-            .map(|((t, areas), status)| PlanRow {
-                t,
-                status,
-                areas,
-                ..PlanRow::default()
-            })
-            .collect());
-    }
-    let (cs, cc, cp) = (col("status"), col("cost_seconds"), col("plan_seconds"));
-    Ok(table
-        .rows
-        .iter()
-        .zip(areas)
-        .map(|((_, rec), (t, areas))| {
-            let num = |c: Option<usize>| {
-                c.and_then(|c| rec.get(c))
-                    .and_then(|v| v.parse::<f64>().ok())
-            };
-            PlanRow {
-                t,
-                status: cs.and_then(|c| rec.get(c)).unwrap_or("").to_string(),
-                cost_seconds: num(cc),
-                plan_seconds: num(cp),
-                areas,
-            }
-        })
-        .collect())
+    crate::rundir::read_plan_rows(path).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

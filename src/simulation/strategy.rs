@@ -49,6 +49,8 @@ pub struct PlanEvent {
     /// Wall time of cost map and plan, s.
     pub cost_seconds: f64,
     pub plan_seconds: f64,
+    /// Where the plans came from (`None`: no plan was made).
+    pub source: Option<crate::planning::PlanSource>,
     /// The planned areas per UAV, steps 1..N_H.
     pub plans: Vec<Vec<Area>>,
     /// Diagnostic of the cost map (e.g. the range of σ_min).

@@ -39,7 +39,7 @@ use super::approximator::{
 };
 use super::gramian::{area_rows, past_weights, quadrature};
 use super::map::{CostMap, CostMapError};
-use super::settings::{CostMapSettings, Measure};
+use super::settings::{CostMapSettings, FilterForm};
 use crate::estimation::covariance::{self, CovarianceChoice, DenseCovariance};
 use crate::estimation::Covariance;
 use crate::estimation::DEFAULT_LOCALIZATION_RADIUS;
@@ -56,18 +56,12 @@ pub(crate) fn cost_map(
         .validate(&grid)
         .map_err(|(k, r)| CostMapError::Input(format!("costmap.{k}: {r}")))?;
     let measure = settings.measure;
-    if !matches!(
-        measure,
-        Measure::ThetaTraceLogDet
-            | Measure::ThetaPosteriorTrace
-            | Measure::LogDet
-            | Measure::Sensitivity
-    ) {
+    let Some(form) = measure.filter_form() else {
         return Err(CostMapError::Input(format!(
             "costmap.measure = {measure:?} needs the Gramian engine (costmap.engine = \"gramian\"); \
              the filter engine computes theta_trace_log_det, theta_posterior_trace, log_det and sensitivity"
         )));
-    }
+    };
     let t = input.t;
     if !t.is_finite() {
         return Err(CostMapError::Input(format!("time t = {t} is not finite")));
@@ -79,7 +73,7 @@ pub(crate) fn cost_map(
 
     let mut map = CostMap::new(steps, na.0, na.1);
     let mut second = CostMap::new(steps, na.0, na.1);
-    if measure == Measure::Sensitivity {
+    if form == FilterForm::Sensitivity {
         let p = model.n_theta();
         let psi_future = psi_at_steps(settings, input)?;
         for (a, rows) in areas.iter().enumerate() {
@@ -96,15 +90,16 @@ pub(crate) fn cost_map(
         for (a, (tr, ld)) in tr.into_iter().zip(ld).enumerate() {
             let (m, nn) = (a % na.0 + 1, a / na.0 + 1);
             for k in 0..steps {
-                let first = match measure {
-                    Measure::LogDet => ld[k],
-                    _ => tr[k],
+                let first = match form {
+                    FilterForm::LogDet => ld[k],
+                    FilterForm::ThetaTrace | FilterForm::Blend => tr[k],
+                    FilterForm::Sensitivity => unreachable!("mapped above"),
                 };
                 map.set(k + 1, m, nn, first);
                 second.set(k + 1, m, nn, ld[k]);
             }
         }
-        if measure == Measure::ThetaTraceLogDet {
+        if form == FilterForm::Blend {
             map = map.blend(&second, settings.blend_weight);
         }
     }

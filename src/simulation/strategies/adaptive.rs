@@ -243,6 +243,7 @@ impl Strategy for Adaptive {
             status: Some(outcome.status.clone()),
             cost_seconds,
             plan_seconds,
+            source: Some(outcome.source),
             plans: outcome.plans.clone(),
             note,
             cost: Some(raw),
