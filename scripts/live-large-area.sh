@@ -30,9 +30,11 @@ while kill -0 "$sim_pid" 2>/dev/null; do
   [ -n "$ts" ] && echo "$ts" >> "$out/state_ms.txt"
 done
 wait "$sim_pid" || true
-# live keeps serving after the mission ends until interrupted.
+# live keeps serving after the mission ends until stopped: once it has said where its
+# outputs are, stop it (its child of /usr/bin/time; a script's background job ignores
+# SIGINT, so SIGTERM).
 for _ in $(seq 600); do grep -q 'outputs in' "$out/live.txt" 2>/dev/null && break; sleep 1; done
-kill -INT "$live_pid" 2>/dev/null || true
+pkill -TERM -P "$live_pid" 2>/dev/null || true
 wait "$live_pid" || true
 
 echo "== live"; cat "$out/live.txt"
@@ -42,8 +44,9 @@ echo "== replans (plans.csv: times of UAV 1's rows)"
 awk -F, 'NR > 1 && $2 == 1 {n++; t = $1} END {print n " replans, last at t = " t " s"}' "$out/live/live/plans.csv" 2>/dev/null \
   || awk -F, 'NR > 1 && $2 == 1 {n++; t = $1} END {print n " replans, last at t = " t " s"}' "$out/live/plans.csv"
 echo "== /api/state: time (ms), bytes"
-awk '{ms = $1 * 1000; print int(ms + 0.5) " ms, " $2 " bytes"; s[NR] = ms} END {
-  n = asort(s); if (n) printf "median %.0f ms, worst %.0f ms over %d requests\n", s[int((n + 1) / 2)], s[n], n }' "$out/state_ms.txt"
+awk '{printf "%.1f ms, %d bytes\n", $1 * 1000, $2}' "$out/state_ms.txt"
+awk '{print $1 * 1000}' "$out/state_ms.txt" | sort -n | awk '{a[NR] = $1} END {
+  if (NR) printf "median %.1f ms, worst %.1f ms over %d requests\n", a[int((NR + 1) / 2)], a[NR], NR }'
 
 echo "== run (same scenario)"
 /usr/bin/time -v "$bin" --quiet run "$scen" --strategy adaptive --out "$out/run" > "$out/run.txt" 2> "$out/run.time"

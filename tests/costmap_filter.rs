@@ -3,7 +3,7 @@
 //! Gramian map flies), and their rankings of `(k, m, n)` are compared.
 use std::sync::{Arc, Mutex};
 
-use spillsense::costmap::{CostEngine, CostMap, CostMapSettings, Measure};
+use spillsense::costmap::{cost_map, CostEngine, CostMap, CostMapSettings, Measure};
 use spillsense::scenario::Scenario;
 use spillsense::simulation::strategies::{Adaptive, CostSource, GramianCost};
 use spillsense::simulation::{run, PlanContext, RunOptions};
@@ -85,32 +85,38 @@ struct Both {
 impl Both {
     /// One map of this replan, computed once: the Gramian engine does not read
     /// `filter_radius`, so its maps are keyed by the measure alone, and the paper run's
-    /// own map (the one that flies) is one of them.
+    /// own map (the one that flies) is one of them. A `theta_trace_log_det` map brings
+    /// the `theta_posterior_trace` and `log_det` maps it blends (`CostMapOutput::parts`,
+    /// the same numbers from the same Gramians), which are kept too.
     fn map(
         &mut self,
-        memo: &mut Vec<((CostEngine, Measure, usize), (CostMap, String))>,
+        memo: &mut Vec<((CostEngine, Measure, usize), CostMap)>,
         ctx: &PlanContext<'_>,
         settings: &CostMapSettings,
         engine: CostEngine,
         measure: Measure,
         radius: usize,
-    ) -> Result<(CostMap, String), String> {
+    ) -> Result<CostMap, String> {
         let radius = if engine == CostEngine::Gramian {
             0
         } else {
             radius
         };
-        let key = (engine, measure, radius);
-        if let Some((_, m)) = memo.iter().find(|(k, _)| *k == key) {
+        let key = |m: Measure| (engine, m, radius);
+        if let Some((_, m)) = memo.iter().find(|(k, _)| *k == key(measure)) {
             return Ok(m.clone());
         }
         let mut s = settings.clone();
         s.engine = engine;
         s.measure = measure;
         s.filter_radius = radius;
-        let m = self.inner.cost(ctx, &s)?;
-        memo.push((key, m.clone()));
-        Ok(m)
+        let out = cost_map(&s, &self.inner.input(ctx)).map_err(|e| e.to_string())?;
+        if let Some((tr, ld)) = out.parts {
+            memo.push((key(Measure::ThetaPosteriorTrace), tr));
+            memo.push((key(Measure::LogDet), ld));
+        }
+        memo.push((key(measure), out.map.clone()));
+        Ok(out.map)
     }
 }
 
@@ -125,8 +131,8 @@ impl CostSource for Both {
         let mut rec = Record::default();
         let (gram, filt) = (CostEngine::Gramian, CostEngine::Filter);
         for m in MEASURES {
-            let g = self.map(&mut memo, ctx, settings, gram, m, r0)?.0;
-            let f = self.map(&mut memo, ctx, settings, filt, m, r0)?.0;
+            let g = self.map(&mut memo, ctx, settings, gram, m, r0)?;
+            let f = self.map(&mut memo, ctx, settings, filt, m, r0)?;
             rec.default.push((m, spearman(g.values(), f.values())));
         }
         if self.calls % 4 == 0 {
@@ -140,7 +146,7 @@ impl CostSource for Both {
             )?;
             for r in RADII {
                 let f = self.map(&mut memo, ctx, settings, filt, Measure::ThetaTraceLogDet, r)?;
-                rec.radii.push((r, spearman(g.0.values(), f.0.values())));
+                rec.radii.push((r, spearman(g.values(), f.values())));
             }
             let whole = *RADII.last().unwrap();
             let (gt, ft) = (
@@ -151,8 +157,7 @@ impl CostSource for Both {
                     gram,
                     Measure::ThetaPosteriorTrace,
                     whole,
-                )?
-                .0,
+                )?,
                 self.map(
                     &mut memo,
                     ctx,
@@ -160,14 +165,11 @@ impl CostSource for Both {
                     filt,
                     Measure::ThetaPosteriorTrace,
                     whole,
-                )?
-                .0,
+                )?,
             );
             let (gl, fl) = (
-                self.map(&mut memo, ctx, settings, gram, Measure::LogDet, whole)?
-                    .0,
-                self.map(&mut memo, ctx, settings, filt, Measure::LogDet, whole)?
-                    .0,
+                self.map(&mut memo, ctx, settings, gram, Measure::LogDet, whole)?,
+                self.map(&mut memo, ctx, settings, filt, Measure::LogDet, whole)?,
             );
             let scale = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             let tr_gap = gt
@@ -190,7 +192,8 @@ impl CostSource for Both {
         self.calls += 1;
         self.out.lock().unwrap().push(rec);
         // The map that flies: the Gramian map of the run's own measure.
-        self.map(&mut memo, ctx, settings, gram, settings.measure, r0)
+        let note = String::new();
+        Ok((self.map(&mut memo, ctx, settings, gram, settings.measure, r0)?, note))
     }
 }
 

@@ -141,6 +141,10 @@ pub struct CostMapDiagnostics {
 pub struct CostMapOutput {
     /// Raw `U_kmn` as the measure gives it (not normalised).
     pub map: CostMap,
+    /// For [`Measure::ThetaTraceLogDet`], the two raw maps it blends: the
+    /// `theta_posterior_trace` and the `log_det` map (the same numbers those measures
+    /// give, from the same Gramians); `None` for the other measures.
+    pub parts: Option<(CostMap, CostMap)>,
     pub status: CostMapStatus,
     pub diagnostics: CostMapDiagnostics,
 }
@@ -362,15 +366,19 @@ pub fn cost_map(
         }
         spectra.extend(r.spectra);
     }
+    let mut parts = None;
     if measure == Measure::ThetaTraceLogDet {
-        map = map.blend(&second, settings.blend_weight);
+        let blended = map.blend(&second, settings.blend_weight);
+        parts = Some((std::mem::replace(&mut map, blended), second));
     }
-    Ok(CostMapOutput::of(
+    let mut out = CostMapOutput::of(
         map,
         plan.t0,
         plan.past_samples,
         SpectrumRange::of(dim, spectra.into_iter()),
-    ))
+    );
+    out.parts = parts;
+    Ok(out)
 }
 
 impl CostMapOutput {
@@ -390,6 +398,7 @@ impl CostMapOutput {
         );
         CostMapOutput {
             map,
+            parts: None,
             status: if non_finite == 0 {
                 CostMapStatus::Finite
             } else {

@@ -128,6 +128,13 @@ impl Upload {
         self.done.is_some()
     }
 
+    /// `ms` of wall time the ground station was busy (planning) and could not answer:
+    /// they count neither against the upload nor against its last message.
+    pub fn pause(&mut self, ms: u64) {
+        self.started_ms = self.started_ms.saturating_add(ms);
+        self.last_send_ms = self.last_send_ms.saturating_add(ms);
+    }
+
     pub fn items(&self) -> &[MISSION_ITEM_INT_DATA] {
         &self.items
     }

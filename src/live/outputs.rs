@@ -54,8 +54,11 @@ pub struct Written {
     pub estimate_csv: bool,
     /// `fields.json` and the frames in `frames.jsonl`.
     pub fields: FieldsWriter,
-    /// The largest single write so far, bytes, and its file's name.
+    /// The largest single write while the mission flies, bytes, and its file's name.
     pub largest: (usize, String),
+    /// The largest of the files written once at the end (`estimate.nc`, `tracks.nc`,
+    /// which hold the whole run).
+    pub largest_at_end: (usize, String),
 }
 
 impl Written {
@@ -134,9 +137,15 @@ impl Outputs {
 }
 
 impl Session {
-    /// The largest single write of the run so far: bytes and the file's name.
+    /// The largest single write while the mission flew: bytes and the file's name.
     pub fn largest_write(&self) -> (usize, &str) {
         (self.out.written.largest.0, &self.out.written.largest.1)
+    }
+
+    /// The largest file written once at the end (the CF-NetCDF outputs): bytes, name.
+    pub fn largest_write_at_end(&self) -> (usize, &str) {
+        let w = &self.out.written.largest_at_end;
+        (w.0, &w.1)
     }
 
     /// One row of the time series (and the estimate every `D_t`) at `t`.
@@ -225,7 +234,11 @@ impl Session {
             .map_err(|e| e.to_string())?;
             for p in &f {
                 let bytes = std::fs::metadata(p).map_or(0, |m| m.len() as usize);
-                self.out.written.note(bytes, p);
+                let w = &mut self.out.written.largest_at_end;
+                if bytes > w.0 {
+                    let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
+                    *w = (bytes, name.unwrap_or_default());
+                }
             }
             files.extend(f);
         }

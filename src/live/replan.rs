@@ -145,6 +145,7 @@ impl Session {
     pub(super) fn replan(&mut self, j: usize, t: f64) {
         let boundary_ms = self.now_ms;
         self.lead.boundary(boundary_ms, self.clock_t);
+        self.busy_since = Some(boundary_ms);
         // Heard, not lost, armed and in a mode that follows our commands (`modes.rs`);
         // the others wait for a later replan.
         let waiting: Vec<usize> = self

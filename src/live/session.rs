@@ -96,6 +96,8 @@ pub struct Session {
     pub latency: Vec<(usize, u64, Option<u64>)>,
     /// How far past the session clock a plan takes effect (`lead.rs`).
     pub(super) lead: super::lead::DeliveryLead,
+    /// Wall ms of the last replan's boundary, until an event stamped later is seen.
+    pub(super) busy_since: Option<u64>,
     /// UTC start of the live run, Unix s (from the log's header in a replay).
     pub started_unix_s: u64,
 }
@@ -162,6 +164,7 @@ impl Session {
             observer_error: None,
             latency: Vec::new(),
             lead: Default::default(),
+            busy_since: None,
             started_unix_s,
             live,
             s: s.clone(),
@@ -216,9 +219,28 @@ impl Session {
 
     /// The first event after a replan, once no mission upload is in flight, is when
     /// that plan took effect (`lead.rs`).
+    ///
+    /// The wall time from a replan's boundary to the first event stamped later is the
+    /// time the session spent planning, when it could not answer the vehicles: the
+    /// uploads in flight and the vehicles' silence timers are paused for it (on 10⁴
+    /// nodes a replan takes seconds, longer than `upload_timeout_ms`). In lockstep
+    /// nothing takes wall time but one step.
     fn see_delivery(&mut self) {
+        let now = self.now_ms;
+        if let Some(b) = self.busy_since.filter(|&b| now > b) {
+            self.busy_since = None;
+            for v in &mut self.vehicles {
+                v.last_heard_ms = v.last_heard_ms.map(|h| (h + (now - b)).min(now));
+                if let Some((up, _, _)) = &mut v.upload {
+                    up.pause(now - b);
+                }
+                if let FenceState::Uploading { up, .. } = &mut v.fence {
+                    up.pause(now - b);
+                }
+            }
+        }
         let uploading = self.vehicles.iter().any(|v| v.upload.is_some());
-        self.lead.event(self.now_ms, uploading);
+        self.lead.event(now, uploading);
     }
 
     fn tick(&mut self) {

@@ -100,7 +100,10 @@ pub(crate) fn cost_map(
             }
         }
         if form == FilterForm::Blend {
-            map = map.blend(&second, settings.blend_weight);
+            let blended = map.blend(&second, settings.blend_weight);
+            let mut out = CostMapOutput::of(blended, t0, past_samples, None);
+            out.parts = Some((map, second));
+            return Ok(out);
         }
     }
     Ok(CostMapOutput::of(map, t0, past_samples, None))

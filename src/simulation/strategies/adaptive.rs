@@ -68,12 +68,10 @@ pub struct GramianCost {
     pub p3_initial: f64,
 }
 
-impl CostSource for GramianCost {
-    fn cost(
-        &mut self,
-        ctx: &PlanContext<'_>,
-        settings: &CostMapSettings,
-    ) -> Result<(CostMap, String), String> {
+impl GramianCost {
+    /// The cost map's input at a replan: the model, the past samples, the observer's
+    /// `P₃(t₀)` and `Ψ`, and `Σ_θ(t₀)⁻¹` (35)–(41).
+    pub fn input<'a>(&self, ctx: &PlanContext<'a>) -> CostMapInput<'a> {
         let mut input = CostMapInput::new(ctx.model, ctx.t);
         input.sensor = self.sensor;
         input.samples = ctx.past;
@@ -82,7 +80,17 @@ impl CostSource for GramianCost {
         input.psi = Some(ctx.psi.as_ref());
         input.p3_start = ctx.prior_cov;
         input.theta_information = ctx.prior_theta_information.map(|m| m.as_ref());
-        let out = cost_map(settings, &input).map_err(|e| e.to_string())?;
+        input
+    }
+}
+
+impl CostSource for GramianCost {
+    fn cost(
+        &mut self,
+        ctx: &PlanContext<'_>,
+        settings: &CostMapSettings,
+    ) -> Result<(CostMap, String), String> {
+        let out = cost_map(settings, &self.input(ctx)).map_err(|e| e.to_string())?;
         let note = match (out.status, out.diagnostics.range) {
             (CostMapStatus::Finite, Some((lo, hi))) => format!("U in [{lo:.3e}, {hi:.3e}]"),
             (CostMapStatus::NonFinite { count }, _) => format!("{count} non-finite costs"),
