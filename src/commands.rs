@@ -233,8 +233,7 @@ pub fn plan(a: PlanArgs) -> Result<(), AppError> {
     }
     settings.separation = separation;
     settings.no_fly = no_fly;
-    let json = planning::run_plan_cli(&cost, &starts, &previous, &settings)
-        .map_err(|e| app::AppError::Invalid(e.to_string()))?;
+    let json = planning::run_plan_cli(&cost, &starts, &previous, &settings)?;
     println!(
         "{}",
         serde_json::to_string_pretty(&json).unwrap_or_default()
@@ -386,14 +385,15 @@ pub fn live(a: LiveArgs, quiet: bool) -> Result<(), AppError> {
     #[cfg(feature = "serve")]
     let server = match serve {
         Some(addr) => {
-            std::fs::create_dir_all(&out)
-                .map_err(|e| app::AppError::Invalid(format!("{}: {e}", out.display())))?;
+            std::fs::create_dir_all(&out).map_err(|source| app::AppError::Io {
+                path: out.clone(),
+                source,
+            })?;
             let settings = spillsense::serve::ServeSettings {
                 addr,
                 coastline: None,
             };
-            let h = spillsense::serve::spawn(out.clone(), settings)
-                .map_err(|e| app::AppError::Invalid(e.to_string()))?;
+            let h = spillsense::serve::spawn(out.clone(), settings)?;
             println!("serving the live run in {} on {}", out.display(), h.url());
             Some(h)
         }

@@ -193,8 +193,7 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
             let settings = spillsense::serve::ServeSettings { addr, coastline };
             spillsense::serve::serve_blocking(dir.clone(), settings, |h| {
                 println!("serving {} on {}", dir.display(), h.url());
-            })
-            .map_err(|e| app::AppError::Invalid(e.to_string()))?;
+            })?;
         }
         Command::FlySim(a) => commands::fly_sim(a)?,
         Command::Live(a) => commands::live(a, cli.quiet)?,

@@ -239,8 +239,7 @@ pub fn bench_sweep(
                     strat.as_mut(),
                     &RunOptions::default(),
                     &mut [&mut watch],
-                )
-                .map_err(|e| AppError::Invalid(e.to_string()))?;
+                )?;
                 watch
                     .start
                     .map(|(t0, w0)| (s2.process.t_end - t0) / w0.elapsed().as_secs_f64())

@@ -44,29 +44,23 @@ pub fn build_strategy(
             grid,
             t_end: s.process.t_end,
         }),
-        StrategyKind::RandomCost => Box::new(
-            Adaptive::new(
-                "random_cost",
-                Box::new(RandomCost::new(
-                    st.random_cost.seed.wrapping_add(seed_offset),
-                    areas,
-                )),
-                &s.planner,
-                &s.costmap,
-                grid,
-            )
-            .map_err(|e| AppError::Invalid(e.to_string()))?,
-        ),
-        StrategyKind::Adaptive => Box::new(
-            Adaptive::new(
-                "adaptive",
-                super::gramian_cost_source(s)?,
-                &s.planner,
-                &s.costmap,
-                grid,
-            )
-            .map_err(|e| AppError::Invalid(e.to_string()))?,
-        ),
+        StrategyKind::RandomCost => Box::new(Adaptive::new(
+            "random_cost",
+            Box::new(RandomCost::new(
+                st.random_cost.seed.wrapping_add(seed_offset),
+                areas,
+            )),
+            &s.planner,
+            &s.costmap,
+            grid,
+        )?),
+        StrategyKind::Adaptive => Box::new(Adaptive::new(
+            "adaptive",
+            super::gramian_cost_source(s)?,
+            &s.planner,
+            &s.costmap,
+            grid,
+        )?),
     })
 }
 
@@ -91,8 +85,7 @@ pub fn run_one(
             let mut obs: [&mut dyn Observe; 1] = [&mut col];
             run(s, strategy.as_mut(), opts, &mut obs)
         }
-    }
-    .map_err(|e| AppError::Invalid(e.to_string()))?;
+    }?;
     Ok(StrategyRun {
         name: kind.name().to_string(),
         summary,

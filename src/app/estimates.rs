@@ -48,8 +48,7 @@ pub fn run_geo_report(
     let summary = {
         let mut obs: [&mut dyn Observe; 3] = [&mut col, &mut rec, &mut prog];
         run(s, strategy.as_mut(), &RunOptions::default(), &mut obs)
-    }
-    .map_err(|e| AppError::Invalid(e.to_string()))?;
+    }?;
     bar.finish_and_clear();
     let name = kind.name().to_string();
     let runs = [StrategyRun {

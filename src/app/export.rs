@@ -155,10 +155,7 @@ pub(crate) fn export_strategy(
         .as_ref()
         .ok_or_else(|| AppError::Invalid(NEEDS_GEO.into()))?;
     let frame = geo.frame();
-    let epoch = geo
-        .epoch()
-        .transpose()
-        .map_err(|e| AppError::Invalid(e.to_string()))?;
+    let epoch = geo.epoch().transpose()?;
     let grid = s.grid();
     let d_xy = s.costmap.gamma_xy as f64 * s.grid.h;
     let d_t = s.costmap.dt_plan;
@@ -175,8 +172,10 @@ pub(crate) fn export_strategy(
         })
         .collect();
     for m in &missions {
-        crate::io::mission::qgc_wpl(m, &frame, settings)
-            .map_err(|e| AppError::Invalid(format!("{}: {e}", dir.display())))?;
+        crate::io::mission::qgc_wpl(m, &frame, settings).map_err(|source| AppError::Mission {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
     }
     let mut files = Vec::new();
     let mission_err = |e: crate::io::mission::MissionError| AppError::Output(e.to_string());

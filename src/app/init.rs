@@ -27,8 +27,8 @@ use std::path::{Path, PathBuf};
 use super::AppError;
 use crate::geo::{Epoch, LocalFrame};
 use crate::grid::Grid;
-use crate::io::ais::{list_mmsis, read_ais_track, AisQuery, NumericTime};
-use crate::io::netcdf_reader::{current_extent, read_current, ForcingRequest};
+use crate::io::ais::{list_mmsis, read_ais_track, AisError, AisQuery, NumericTime};
+use crate::io::netcdf_reader::{current_extent, read_current, ForcingError, ForcingRequest};
 use crate::io::FillPolicy;
 use crate::process::{cfl_dt_max_over, cfl_samples, Advection, SourceTrack};
 use crate::report::write_atomic;
@@ -80,6 +80,22 @@ pub struct InitReport {
 
 fn bad(option: &str, why: impl std::fmt::Display) -> AppError {
     AppError::Invalid(format!("{option}: {why}"))
+}
+
+/// The `--current` forecast could not be read.
+fn forcing(source: ForcingError) -> AppError {
+    AppError::Forcing {
+        option: "--current",
+        source,
+    }
+}
+
+/// The `--ais` file could not be read.
+fn ais(source: AisError) -> AppError {
+    AppError::Ais {
+        option: "--ais",
+        source,
+    }
 }
 
 fn parse_time(option: &str, text: &str) -> Result<Epoch, AppError> {
@@ -174,7 +190,7 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
     let side_y = (grid.ny + 1) as f64 * grid.h;
 
     // The current: area and clock.
-    let ext = current_extent(&o.current).map_err(|e| bad("--current", e))?;
+    let ext = current_extent(&o.current).map_err(forcing)?;
     let (nla, nlo) = frame.to_geodetic([side, side_y]);
     if la0 < ext.lat.0 || nla > ext.lat.1 || lo0 < ext.lon.0 || nlo > ext.lon.1 {
         return Err(bad(
@@ -250,7 +266,7 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
             fill: FillPolicy::Error,
         },
     )
-    .map_err(|e| bad("--current", e))?;
+    .map_err(forcing)?;
     let (bound, _) = cfl_dt_max_over(
         Advection::Tvd,
         &grid,
@@ -278,7 +294,7 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
     }
 
     // The ships that cross the area.
-    let mmsis = list_mmsis(&o.ais).map_err(|e| bad("--ais", e))?;
+    let mmsis = list_mmsis(&o.ais).map_err(ais)?;
     let inside = |p: [f64; 2]| p[0] > 0.0 && p[1] > 0.0 && p[0] < side && p[1] < side_y;
     let mut sources = Vec::new();
     for &mmsi in &mmsis {
@@ -288,7 +304,7 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
             epoch,
             numeric_time: NumericTime::UnixSeconds,
         };
-        let tr = read_ais_track(&o.ais, &q).map_err(|e| bad("--ais", e))?;
+        let tr = read_ais_track(&o.ais, &q).map_err(ais)?;
         let n = ((t_end - t_start) / TRACK_SAMPLE_S).ceil() as usize;
         if (0..=n).any(|k| inside(tr.track.position(t_start + k as f64 * TRACK_SAMPLE_S))) {
             sources.push(mmsi);
@@ -361,11 +377,7 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
     write_atomic(&tmp, text.as_bytes()).map_err(AppError::io(&tmp))?;
     let loaded = Scenario::load(&tmp);
     let _ = std::fs::remove_file(&tmp);
-    loaded.map_err(|e| {
-        AppError::Invalid(format!(
-            "init made a scenario that does not load (please report it): {e}"
-        ))
-    })?;
+    loaded.map_err(AppError::InitScenario)?;
     write_atomic(&o.out, text.as_bytes()).map_err(AppError::io(&o.out))?;
     Ok(InitReport {
         grid,

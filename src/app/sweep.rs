@@ -232,7 +232,11 @@ pub fn sweep(s: &Scenario, opts: &SweepOptions) -> Result<SweepReport, AppError>
                 &RunOptions { seed_offset: seed },
                 &mut obs,
             )
-            .map_err(|e| AppError::Invalid(format!("{} seed {seed}: {e}", var.label)))?;
+            .map_err(|source| AppError::SweepRun {
+                label: var.label.clone(),
+                seed,
+                source,
+            })?;
             bar.set_message(format!("{} seed {seed}", var.label));
             bar.inc(1);
             Ok(((v, seed), r))
@@ -285,8 +289,11 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path) -> Result<SweepReport, AppErro
             let p = d.join(name);
             std::fs::read_to_string(&p).map_err(AppError::io(&p))
         };
-        let meta: SweepMeta = serde_json::from_str(&read("sweep.json")?)
-            .map_err(|e| AppError::Invalid(format!("{}: {e}", d.join("sweep.json").display())))?;
+        let meta: SweepMeta =
+            serde_json::from_str(&read("sweep.json")?).map_err(|source| AppError::Json {
+                path: d.join("sweep.json"),
+                source,
+            })?;
         metas.push(meta);
         rows.extend(parse_runs_csv(&read("runs.csv")?, &d.join("runs.csv"))?);
         timing.extend(parse_timing_csv(

@@ -213,7 +213,7 @@ pub(crate) fn summary_csv(stats: &SweepStats) -> String {
 
 /// Parse `text` as a table whose header must be exactly `cols`.
 fn table(text: &str, path: &Path, cols: &[&str]) -> Result<Table, AppError> {
-    let t = Table::parse(text, path, false).map_err(|e| AppError::Invalid(e.to_string()))?;
+    let t = Table::parse(text, path, false)?;
     if !t.headers.iter().eq(cols.iter().copied()) {
         return Err(AppError::Invalid(format!(
             "{}: line 1: unexpected header (expected `{}`)",
@@ -228,8 +228,7 @@ fn table(text: &str, path: &Path, cols: &[&str]) -> Result<Table, AppError> {
 pub(crate) fn parse_runs_csv(text: &str, path: &Path) -> Result<Vec<SweepRow>, AppError> {
     let t = table(text, path, &RUNS_COLS)?;
     let theta_col = RUNS_COLS.len() - 1;
-    t.deserialize::<RunsIn>()
-        .map_err(|e| AppError::Invalid(e.to_string()))?
+    t.deserialize::<RunsIn>()?
         .into_iter()
         .map(|(line, r)| {
             let final_theta_hat = r
@@ -239,7 +238,7 @@ pub(crate) fn parse_runs_csv(text: &str, path: &Path) -> Result<Vec<SweepRow>, A
                 .map(|x| {
                     x.parse::<f64>().map_err(|_| {
                         let e = t.error(line, Some(theta_col), format!("`{x}` is not a number"));
-                        AppError::Invalid(e.to_string())
+                        AppError::Csv(e)
                     })
                 })
                 .collect::<Result<_, _>>()?;
@@ -269,8 +268,7 @@ pub(crate) fn parse_runs_csv(text: &str, path: &Path) -> Result<Vec<SweepRow>, A
 /// Read the text of a `timing.csv` (`path` names it in errors).
 pub(crate) fn parse_timing_csv(text: &str, path: &Path) -> Result<Vec<TimingRow>, AppError> {
     let t = table(text, path, &TIMING_COLS)?;
-    Ok(t.deserialize::<TimingIn>()
-        .map_err(|e| AppError::Invalid(e.to_string()))?
+    Ok(t.deserialize::<TimingIn>()?
         .into_iter()
         .map(|(_, r)| TimingRow {
             strategy: r.strategy,

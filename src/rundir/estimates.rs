@@ -87,14 +87,9 @@ pub fn write_estimates_created(
     let geo = s.geo.as_ref().ok_or_else(|| {
         RunDirError::Invalid("the CF outputs need a [geo] section with an origin".into())
     })?;
-    let epoch = geo
-        .epoch()
-        .ok_or_else(|| {
-            RunDirError::Invalid(
-                "the CF outputs need `geo.start_time` (the UTC time of t = 0)".into(),
-            )
-        })?
-        .map_err(|e| RunDirError::Invalid(e.to_string()))?;
+    let epoch = geo.epoch().ok_or_else(|| {
+        RunDirError::Invalid("the CF outputs need `geo.start_time` (the UTC time of t = 0)".into())
+    })??;
     write_cf(
         out_dir,
         s,

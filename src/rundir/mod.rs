@@ -25,4 +25,10 @@ pub enum RunDirError {
     /// A file that could not be written.
     #[error("writing {0}")]
     Output(String),
+    /// A table that does not parse (names the file, line and column).
+    #[error(transparent)]
+    Csv(#[from] crate::io::csv_table::CsvError),
+    /// A `[geo]` value out of range (names the key).
+    #[error(transparent)]
+    Geo(#[from] crate::geo::GeoError),
 }

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::RunDirError;
-use crate::io::csv_table::{read_table, CsvError};
+use crate::io::csv_table::read_table;
 
 /// A timed position in grid metres.
 pub type Timed = (f64, [f64; 2]);
@@ -13,13 +13,9 @@ fn bad(path: &Path, line: usize, reason: impl std::fmt::Display) -> RunDirError 
     RunDirError::Invalid(format!("{}: line {line}: {reason}", path.display()))
 }
 
-fn invalid(e: CsvError) -> RunDirError {
-    RunDirError::Invalid(e.to_string())
-}
-
 /// Read `timeseries.csv`: the `x_i, y_i` columns per UAV against `t`.
 pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, RunDirError> {
-    let table = read_table(path, true).map_err(invalid)?;
+    let table = read_table(path, true)?;
     if table.headers.get(0) != Some("t") {
         return Err(bad(path, 1, "the header does not start with `t`"));
     }
@@ -42,7 +38,7 @@ pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, RunDirError> {
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    invalid(table.error(*line, Some(c), format!("`{s}` is not a number")))
+                    RunDirError::Csv(table.error(*line, Some(c), format!("`{s}` is not a number")))
                 })
         };
         let t = num(0)?;
@@ -86,13 +82,15 @@ fn parse_areas(
 /// row per replan, `plans` = `m:n … | m:n …`) and `live`'s (`t,uav,status,source,areas`,
 /// one row per replan and UAV, UAV 1-based), grouped by time.
 pub fn read_plans(path: &Path) -> Result<Vec<(f64, PlanAreas)>, RunDirError> {
-    let table = read_table(path, true).map_err(invalid)?;
+    let table = read_table(path, true)?;
     let time = |rec: &csv::StringRecord, line: u64, ct: usize| {
         let ts = rec.get(ct).unwrap_or("");
         ts.parse::<f64>()
             .ok()
             .filter(|t| t.is_finite())
-            .ok_or_else(|| invalid(table.error(line, Some(ct), format!("`{ts}` is not a time"))))
+            .ok_or_else(|| {
+                RunDirError::Csv(table.error(line, Some(ct), format!("`{ts}` is not a time")))
+            })
     };
     let ct = table.column(&["t"]);
     if let (Some(ct), Some(cu), Some(ca)) = (ct, table.column(&["uav"]), table.column(&["areas"])) {
@@ -101,14 +99,14 @@ pub fn read_plans(path: &Path) -> Result<Vec<(f64, PlanAreas)>, RunDirError> {
             let t = time(rec, *line, ct)?;
             let us = rec.get(cu).unwrap_or("");
             let uav: usize = us.parse().ok().filter(|u| *u >= 1).ok_or_else(|| {
-                invalid(table.error(
+                RunDirError::Csv(table.error(
                     *line,
                     Some(cu),
                     format!("`{us}` is not a UAV number (1, 2, …)"),
                 ))
             })?;
             let areas = parse_areas(rec.get(ca).unwrap_or(""), |why| {
-                invalid(table.error(*line, Some(ca), why))
+                RunDirError::Csv(table.error(*line, Some(ca), why))
             })?;
             if out.last().is_none_or(|r| r.0 != t) {
                 out.push((t, Vec::new()));
@@ -136,7 +134,7 @@ pub fn read_plans(path: &Path) -> Result<Vec<(f64, PlanAreas)>, RunDirError> {
         if !plans.is_empty() {
             for uav in plans.split('|') {
                 per_uav.push(parse_areas(uav, |why| {
-                    invalid(table.error(*line, Some(cp), why))
+                    RunDirError::Csv(table.error(*line, Some(cp), why))
                 })?);
             }
         }
