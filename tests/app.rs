@@ -199,3 +199,76 @@ fn a_fixed_source_may_be_given_in_lat_lon() {
         other => panic!("{other:?}"),
     }
 }
+
+/// `main` prints an error and then each `source()` under it as `caused by:`. An input
+/// file a scenario cannot read keeps the reader's own error under the one naming the
+/// scenario's key, down to the operating system's.
+#[cfg(feature = "netcdf")]
+#[test]
+fn an_unreadable_input_of_a_scenario_keeps_its_cause_chain() {
+    use std::error::Error;
+    use std::path::Path;
+
+    use spillsense::io::ais::AisError;
+    use spillsense::io::netcdf_reader::ForcingError;
+
+    /// The lines `main` prints for `e`.
+    fn printed(e: &app::AppError) -> Vec<String> {
+        let mut lines = vec![format!("error: {e}")];
+        let mut src = e.source();
+        while let Some(s) = src {
+            lines.push(format!("  caused by: {s}"));
+            src = s.source();
+        }
+        lines
+    }
+    /// The innermost cause of `e`.
+    fn root<'a>(e: &'a (dyn Error + 'static)) -> &'a (dyn Error + 'static) {
+        e.source().map_or(e, root)
+    }
+
+    let shipped = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/geo"));
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("spill.toml");
+    std::fs::copy(shipped.join("spill.toml"), &toml).unwrap();
+    std::fs::copy(shipped.join("wind.nc"), dir.path().join("wind.nc")).unwrap();
+    std::fs::copy(shipped.join("ais.csv"), dir.path().join("ais.csv")).unwrap();
+
+    // No current.nc beside the scenario.
+    let e = app::AppError::from(Scenario::load(&toml).unwrap_err());
+    let lines = printed(&e);
+    let text = lines.join("\n");
+    assert!(
+        lines[0].contains("spill.toml")
+            && lines[0].contains("`process.current.file`")
+            && lines[0].contains("current.nc"),
+        "{text}"
+    );
+    assert!(lines.len() >= 3, "{text}");
+    let forcing = std::iter::successors(e.source(), |&s| s.source())
+        .find_map(|s| s.downcast_ref::<ForcingError>())
+        .unwrap_or_else(|| panic!("no ForcingError in\n{text}"));
+    assert!(matches!(forcing, ForcingError::Open { .. }), "{forcing:?}");
+    assert!(lines[1].contains(&forcing.to_string()), "{text}");
+    let io = root(&e)
+        .downcast_ref::<std::io::Error>()
+        .unwrap_or_else(|| panic!("the chain does not end in the I/O error:\n{text}"));
+    assert_eq!(io.kind(), std::io::ErrorKind::NotFound, "{text}");
+    assert!(lines.last().unwrap().contains(&io.to_string()), "{text}");
+
+    // The current there, the AIS file gone: its reader's error is the cause.
+    std::fs::copy(shipped.join("current.nc"), dir.path().join("current.nc")).unwrap();
+    std::fs::remove_file(dir.path().join("ais.csv")).unwrap();
+    let e = app::AppError::from(Scenario::load(&toml).unwrap_err());
+    let text = printed(&e).join("\n");
+    assert!(text.contains("`sources[0].track.file`"), "{text}");
+    let ais = e
+        .source()
+        .and_then(|s| s.downcast_ref::<AisError>())
+        .unwrap_or_else(|| panic!("no AisError under\n{text}"));
+    assert!(matches!(ais, AisError::Io { .. }), "{ais:?}");
+    assert!(
+        root(&e).downcast_ref::<std::io::Error>().is_some(),
+        "{text}"
+    );
+}

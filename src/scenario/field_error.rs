@@ -9,21 +9,51 @@
 use crate::planning::SettingsError;
 use crate::vehicle::VehicleError;
 
+/// The error a field's value led to (a file input its reader refused), kept whole as
+/// the [`std::error::Error::source`] of the error that names the field.
+pub type Cause = Box<dyn std::error::Error + Send + Sync>;
+
 /// A field and why its value is refused.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[error("`{path}`: {reason}")]
 pub struct FieldError {
     /// Key path of the field, e.g. `vehicle.mass[0]` or `planner.time_limit_s`.
     pub path: String,
     /// What is wrong with the value, and the bound it breaks.
     pub reason: String,
+    /// The error `reason` was made from, when there is one (a reader's).
+    #[source]
+    pub cause: Option<Cause>,
 }
+
+/// Equal when they name the same field for the same reason (the cause is in `reason`).
+impl PartialEq for FieldError {
+    fn eq(&self, other: &Self) -> bool {
+        self.path == other.path && self.reason == other.reason
+    }
+}
+
+impl Eq for FieldError {}
 
 impl FieldError {
     pub fn new(path: impl Into<String>, reason: impl Into<String>) -> Self {
         Self {
             path: path.into(),
             reason: reason.into(),
+            cause: None,
+        }
+    }
+
+    /// The field `path` refused for `cause`: its message is the reason, and it is kept
+    /// as the source.
+    pub fn caused_by(
+        path: impl Into<String>,
+        cause: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        Self {
+            path: path.into(),
+            reason: cause.to_string(),
+            cause: Some(Box::new(cause)),
         }
     }
 
@@ -42,7 +72,7 @@ impl FieldError {
 
 impl From<(String, String)> for FieldError {
     fn from((path, reason): (String, String)) -> Self {
-        Self { path, reason }
+        Self::new(path, reason)
     }
 }
 

@@ -17,7 +17,7 @@ mod validate;
 
 use std::path::{Path, PathBuf};
 
-pub use field_error::FieldError;
+pub use field_error::{Cause, FieldError};
 pub use spec::*;
 pub use validate::bounds;
 
@@ -35,6 +35,9 @@ pub enum ScenarioError {
         file: String,
         key: String,
         reason: String,
+        /// The error `reason` was made from (a file input's reader), when there is one.
+        #[source]
+        cause: Option<Cause>,
     },
 }
 
@@ -88,6 +91,7 @@ impl Scenario {
                     key
                 },
                 reason: format!("{msg}{at}"),
+                cause: None,
             }
         })?;
         Ok(s)

@@ -30,6 +30,7 @@ impl Scenario {
                          (the reading's standard deviation, in the unit of c) or observer.r \
                          (R₃ in the unit of c² · s)"
                     ),
+                    cause: None,
                 });
             }
             o.r = Some(sd * sd * o.dt);

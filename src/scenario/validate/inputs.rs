@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::super::gridded_csv::read_gridded_csv;
-use super::super::{CurrentSpec, Scenario, ScenarioError, TrackSpec};
+use super::super::{CurrentSpec, FieldError, Scenario, ScenarioError, TrackSpec};
 use crate::geo::{Epoch, GeoSpec, LocalFrame};
 use crate::process::{
     FixedSource, FlowField, GriddedFlow, PaperFlow, PaperTrack, ProcessModel, SourceTrack,
@@ -46,10 +46,11 @@ impl Scenario {
 
     /// [`Self::process_model`], with a failure to read a file input as an error.
     pub fn try_process_model(&self) -> Result<ProcessModel, ScenarioError> {
-        let fail = |(key, reason): (String, String)| ScenarioError::Invalid {
+        let fail = |e: FieldError| ScenarioError::Invalid {
             file: "scenario".into(),
-            key,
-            reason,
+            key: e.path,
+            reason: e.reason,
+            cause: e.cause,
         };
         let flow: Arc<dyn FlowField> = match &self.process.current {
             CurrentSpec::Paper => Arc::new(PaperFlow),
@@ -127,7 +128,7 @@ impl Scenario {
     }
 
     /// Source `i`'s track; an AIS track from the cache or its file.
-    pub(super) fn track(&self, i: usize) -> Result<Arc<dyn SourceTrack>, (String, String)> {
+    pub(super) fn track(&self, i: usize) -> Result<Arc<dyn SourceTrack>, FieldError> {
         Ok(match &self.sources[i].track {
             TrackSpec::Ais { .. } => match self.cached_track(i) {
                 Some(t) => t,
@@ -137,11 +138,11 @@ impl Scenario {
         })
     }
 
-    /// Read the file of a gridded `process.current`; `Err((key, reason))`.
-    pub(super) fn read_flow(&self) -> Result<GriddedFlow, (String, String)> {
+    /// Read the file of a gridded `process.current`; the error names the key.
+    pub(super) fn read_flow(&self) -> Result<GriddedFlow, FieldError> {
         match &self.process.current {
             CurrentSpec::GriddedCsv { file } => read_gridded_csv(&self.base_dir.join(file))
-                .map_err(|e| ("process.current.file".into(), e)),
+                .map_err(|e| FieldError::new("process.current.file", e)),
             CurrentSpec::Netcdf {
                 file,
                 wind_file,
@@ -149,10 +150,13 @@ impl Scenario {
             } => {
                 let (frame, epoch) = self
                     .frame_and_epoch("a NetCDF current")
-                    .map_err(|e| ("process.current".to_string(), e))?;
+                    .map_err(|e| FieldError::new("process.current", e))?;
                 self.read_netcdf(file, wind_file.as_deref(), *windage, &frame, epoch)
             }
-            _ => Err(("process.current".into(), "is not read from a file".into())),
+            _ => Err(FieldError::new(
+                "process.current",
+                "is not read from a file",
+            )),
         }
     }
 
@@ -164,7 +168,7 @@ impl Scenario {
         windage: Option<f64>,
         frame: &LocalFrame,
         epoch: Epoch,
-    ) -> Result<GriddedFlow, (String, String)> {
+    ) -> Result<GriddedFlow, FieldError> {
         use crate::io::netcdf_reader::{read_forcing, ForcingRequest, WindInput, DEFAULT_WINDAGE};
         use crate::io::FillPolicy;
         let req = ForcingRequest {
@@ -195,7 +199,7 @@ impl Scenario {
                     }
                     _ => "process.current.file",
                 };
-                (key.to_string(), msg)
+                FieldError::caused_by(key, e)
             })
     }
 
@@ -207,23 +211,23 @@ impl Scenario {
         _windage: Option<f64>,
         _frame: &LocalFrame,
         _epoch: Epoch,
-    ) -> Result<GriddedFlow, (String, String)> {
-        Err((
-            "process.current".into(),
-            "kind = \"netcdf\": this spillsense was built without NetCDF support (rebuild with the `netcdf` feature)".into(),
+    ) -> Result<GriddedFlow, FieldError> {
+        Err(FieldError::new(
+            "process.current",
+            "kind = \"netcdf\": this spillsense was built without NetCDF support (rebuild with the `netcdf` feature)",
         ))
     }
 
-    /// Read source `i`'s AIS track; `Err((key, reason))`.
-    pub(super) fn read_ais(&self, i: usize) -> Result<WaypointTrack, (String, String)> {
+    /// Read source `i`'s AIS track; the error names the key.
+    pub(super) fn read_ais(&self, i: usize) -> Result<WaypointTrack, FieldError> {
         use crate::io::ais::{read_ais_track, AisError, AisQuery, NumericTime};
         let key = format!("sources[{i}].track");
         let TrackSpec::Ais { file, mmsi } = &self.sources[i].track else {
-            return Err((key, "is not an AIS track".into()));
+            return Err(FieldError::new(key, "is not an AIS track"));
         };
         let (frame, epoch) = self
             .frame_and_epoch("an AIS track")
-            .map_err(|e| (key.clone(), e))?;
+            .map_err(|e| FieldError::new(key.clone(), e))?;
         let q = AisQuery {
             mmsi: *mmsi,
             frame: &frame,
@@ -237,7 +241,7 @@ impl Scenario {
                     AisError::NoRows { .. } => "mmsi",
                     _ => "file",
                 };
-                (format!("{key}.{k}"), e.to_string())
+                FieldError::caused_by(format!("{key}.{k}"), e)
             })
     }
 

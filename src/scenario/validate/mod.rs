@@ -131,6 +131,7 @@ impl Check<'_> {
             file: self.file.into(),
             key: key.into(),
             reason: reason.into(),
+            cause: None,
         }
     }
 }
@@ -172,6 +173,7 @@ impl Scenario {
                 file: file.to_string(),
                 key: e.path,
                 reason: e.reason,
+                cause: e.cause,
             })
     }
 

@@ -188,7 +188,7 @@ impl Scenario {
                     }
                 }
                 if self.cached_flow().is_none() {
-                    let flow = self.read_flow().map_err(FieldError::from)?;
+                    let flow = self.read_flow()?;
                     fresh.flow = Some((self.flow_key(), Arc::new(flow)));
                 }
             }
@@ -226,7 +226,7 @@ impl Scenario {
                 }
                 TrackSpec::Ais { .. } => {
                     if self.cached_track(i).is_none() {
-                        let t = self.read_ais(i).map_err(FieldError::from)?;
+                        let t = self.read_ais(i)?;
                         fresh.tracks.resize(i + 1, None);
                         fresh.tracks[i] = Some((self.track_key(i), Arc::new(t)));
                     }
@@ -249,7 +249,7 @@ impl Scenario {
         let grid = self.grid();
         let track = match fresh.tracks.get(i).and_then(|t| t.as_ref()) {
             Some((_, t)) => t.clone() as Arc<dyn SourceTrack>,
-            None => self.track(i).map_err(FieldError::from)?,
+            None => self.track(i)?,
         };
         let span = p.t_end - p.t_start;
         let n = (span.ceil() as usize).clamp(1, 100 * MAX_SAMPLES);
