@@ -163,8 +163,7 @@ pub fn write_outputs(
         }
         // The map's snapshots (`spillsense serve`): see `rundir::fields`.
         let p = dir.join("fields.json");
-        let text = serde_json::to_string(&r.collected.fields.doc)
-            .map_err(|e| AppError::Output(e.to_string()))?;
+        let text = serde_json::to_string(&r.collected.fields.doc).map_err(AppError::write)?;
         write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
         files.push(p);
         if s.strategies.write_cost_maps && !r.collected.cost_maps.is_empty() {
@@ -174,7 +173,7 @@ pub fn write_outputs(
             for (t, map) in &r.collected.cost_maps {
                 let mut buf = Vec::new();
                 map.write_csv_with_centres(&mut buf, d_xy)
-                    .map_err(|e| AppError::Output(e.to_string()))?;
+                    .map_err(AppError::write)?;
                 let p = cdir.join(format!("costmap_t{}.csv", fmt_time(*t)));
                 write_atomic(&p, &buf).map_err(AppError::io(&p))?;
                 files.push(p);
@@ -185,7 +184,7 @@ pub fn write_outputs(
                     &cdir,
                     &format!("costmap_t{}", fmt_time(*t)),
                 )
-                .map_err(|e| AppError::Output(e.to_string()))?;
+                .map_err(AppError::write)?;
                 files.extend(pngs);
             }
         }
@@ -288,7 +287,7 @@ pub fn write_outputs(
         scenario_toml: toml,
     };
     let p = out.join("summary.json");
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| AppError::Output(e.to_string()))?;
+    let text = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
     write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
     files.push(p);
     Ok(files)

@@ -20,6 +20,9 @@ pub enum AppError {
     },
     #[error("writing {0}")]
     Output(String),
+    /// An output that could not be made or written, with the error that stopped it.
+    #[error("writing {0}")]
+    Write(#[source] WriteError),
     #[error(transparent)]
     CostMap(#[from] crate::costmap::CostMapError),
     /// A strategy that could not be set up.
@@ -81,7 +84,29 @@ pub enum AppError {
     Invalid(String),
 }
 
+/// What stopped an output from being written ([`AppError::Write`]); each shows as the
+/// error it holds.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    CostMap(#[from] crate::costmap::CostMapError),
+    #[error(transparent)]
+    Mission(#[from] MissionError),
+    #[cfg(feature = "netcdf")]
+    #[error(transparent)]
+    Netcdf(#[from] crate::io::cf_writer::CfWriteError),
+}
+
 impl AppError {
+    /// `map_err(AppError::write)`: an output that could not be written, its error kept.
+    pub(crate) fn write(e: impl Into<WriteError>) -> AppError {
+        AppError::Write(e.into())
+    }
+
     pub(crate) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> AppError + '_ {
         move |source| AppError::Io {
             path: path.to_path_buf(),

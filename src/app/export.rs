@@ -178,13 +178,12 @@ pub(crate) fn export_strategy(
         })?;
     }
     let mut files = Vec::new();
-    let mission_err = |e: crate::io::mission::MissionError| AppError::Output(e.to_string());
     for (i, m) in missions.iter().enumerate() {
         let p = dir.join(format!("uav{}.plan", i + 1));
-        write_qgc_plan(&p, m, &frame, &grid, settings).map_err(mission_err)?;
+        write_qgc_plan(&p, m, &frame, &grid, settings).map_err(AppError::write)?;
         files.push(p);
         let p = dir.join(format!("uav{}.waypoints", i + 1));
-        write_qgc_wpl(&p, m, &frame, settings).map_err(mission_err)?;
+        write_qgc_wpl(&p, m, &frame, settings).map_err(AppError::write)?;
         files.push(p);
     }
     // GeoJSON: executed, flown, then every horizon; extra properties per feature.
@@ -227,7 +226,7 @@ pub(crate) fn export_strategy(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default());
     let p = dir.join("paths.geojson");
-    let text = serde_json::to_string(&gj).map_err(|e| AppError::Output(e.to_string()))?;
+    let text = serde_json::to_string(&gj).map_err(AppError::write)?;
     write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
     files.push(p);
     Ok(files)

@@ -188,7 +188,6 @@ pub fn generate_geo_example(dir: &Path) -> Result<Vec<PathBuf>, AppError> {
     ensure_dir(dir)?;
     let (frame, epoch) = (frame(), epoch());
     let [la0, lo0] = GEO_EXAMPLE_ORIGIN;
-    let err = |e: crate::io::current_writer::CfWriteError| AppError::Output(e.to_string());
     let mut files = Vec::new();
     // The domain spans about 0.0045° of latitude and 0.0092° of longitude.
     let cur = VectorGrid::sample(
@@ -200,7 +199,7 @@ pub fn generate_geo_example(dir: &Path) -> Result<Vec<PathBuf>, AppError> {
         &epoch,
     );
     let p = dir.join("current.nc");
-    write_current_netcdf(&p, &cur, Packing::F32).map_err(err)?;
+    write_current_netcdf(&p, &cur, Packing::F32).map_err(AppError::write)?;
     files.push(p);
     let wind = VectorGrid::sample(
         &UniformFlow {
@@ -214,7 +213,7 @@ pub fn generate_geo_example(dir: &Path) -> Result<Vec<PathBuf>, AppError> {
         &epoch,
     );
     let p = dir.join("wind.nc");
-    write_vector_netcdf(&p, &wind, VectorKind::Wind, Packing::F32).map_err(err)?;
+    write_vector_netcdf(&p, &wind, VectorKind::Wind, Packing::F32).map_err(AppError::write)?;
     files.push(p);
     for (name, text) in [
         ("ais.csv", geo_example_ais()),

@@ -282,7 +282,7 @@ pub fn generate_large_area(dir: &Path) -> Result<Vec<PathBuf>, AppError> {
     );
     let mut files = Vec::new();
     let p = sub.join("current.nc");
-    write_current_netcdf(&p, &cur, Packing::F32).map_err(|e| AppError::Output(e.to_string()))?;
+    write_current_netcdf(&p, &cur, Packing::F32).map_err(AppError::write)?;
     files.push(p);
     for (p, text) in [
         (sub.join("ais.csv"), large_area_ais()),

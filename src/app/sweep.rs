@@ -379,7 +379,7 @@ fn write_all(
     put("runs.csv", &runs_csv(&rows))?;
     put("timing.csv", &timing_csv(&timing))?;
     put("scenario.toml", toml)?;
-    let js = serde_json::to_string_pretty(meta).map_err(|e| AppError::Output(e.to_string()))?;
+    let js = serde_json::to_string_pretty(meta).map_err(AppError::write)?;
     put("sweep.json", &js)?;
     let mut stats = SweepStats::new();
     if meta.shard.is_none() {
@@ -399,7 +399,7 @@ fn write_all(
             interval: INTERVAL,
             strategies: &stats,
         };
-        let js = serde_json::to_string_pretty(&doc).map_err(|e| AppError::Output(e.to_string()))?;
+        let js = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
         put("summary.json", &js)?;
         for m in BOX_METRICS {
             let p = out.join(format!("box_{m}.png"));

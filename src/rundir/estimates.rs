@@ -115,8 +115,10 @@ fn write_cf(
         write_estimate_netcdf, write_tracks_netcdf, CfMetadata, EstimateSeries, TrackSeries,
     };
     use crate::process::SourceScaling;
-    std::fs::create_dir_all(out_dir)
-        .map_err(|e| RunDirError::Output(format!("{}: {e}", out_dir.display())))?;
+    std::fs::create_dir_all(out_dir).map_err(|source| RunDirError::Dir {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
     let toml = s.to_toml();
     let source = format!("spillsense {}", env!("CARGO_PKG_VERSION"));
     let title = format!("{}: estimated concentration", s.name);
@@ -137,9 +139,8 @@ fn write_cf(
             SourceScaling::PerArea => "g m-2",
         },
     };
-    let err = |e: crate::io::cf_writer::CfWriteError| RunDirError::Output(e.to_string());
     let pe = out_dir.join("estimate.nc");
-    write_estimate_netcdf(&pe, &series, frame, epoch, &meta).map_err(err)?;
+    write_estimate_netcdf(&pe, &series, frame, epoch, &meta).map_err(RunDirError::Netcdf)?;
     let tracks: Vec<TrackSeries> = rec
         .tracks
         .iter()
@@ -155,7 +156,7 @@ fn write_cf(
         ..meta
     };
     let pt = out_dir.join("tracks.nc");
-    write_tracks_netcdf(&pt, &tracks, frame, epoch, &meta).map_err(err)?;
+    write_tracks_netcdf(&pt, &tracks, frame, epoch, &meta).map_err(RunDirError::Netcdf)?;
     Ok(vec![pe, pt])
 }
 

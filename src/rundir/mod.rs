@@ -22,9 +22,16 @@ pub enum RunDirError {
     /// column, or the key).
     #[error("{0}")]
     Invalid(String),
-    /// A file that could not be written.
+    /// The folder of the outputs that could not be made.
+    #[error("writing {path}: {source}")]
+    Dir {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    /// A CF-NetCDF output that could not be written.
+    #[cfg(feature = "netcdf")]
     #[error("writing {0}")]
-    Output(String),
+    Netcdf(#[source] crate::io::cf_writer::CfWriteError),
     /// A table that does not parse (names the file, line and column).
     #[error(transparent)]
     Csv(#[from] crate::io::csv_table::CsvError),
