@@ -44,29 +44,23 @@ pub fn build_strategy(
             grid,
             t_end: s.process.t_end,
         }),
-        StrategyKind::RandomCost => Box::new(
-            Adaptive::new(
-                "random_cost",
-                Box::new(RandomCost::new(
-                    st.random_cost.seed.wrapping_add(seed_offset),
-                    areas,
-                )),
-                &s.planner,
-                &s.costmap,
-                grid,
-            )
-            .map_err(|e| AppError::Invalid(e.to_string()))?,
-        ),
-        StrategyKind::Adaptive => Box::new(
-            Adaptive::new(
-                "adaptive",
-                super::gramian_cost_source(s)?,
-                &s.planner,
-                &s.costmap,
-                grid,
-            )
-            .map_err(|e| AppError::Invalid(e.to_string()))?,
-        ),
+        StrategyKind::RandomCost => Box::new(Adaptive::new(
+            "random_cost",
+            Box::new(RandomCost::new(
+                st.random_cost.seed.wrapping_add(seed_offset),
+                areas,
+            )),
+            &s.planner,
+            &s.costmap,
+            grid,
+        )?),
+        StrategyKind::Adaptive => Box::new(Adaptive::new(
+            "adaptive",
+            super::gramian_cost_source(s)?,
+            &s.planner,
+            &s.costmap,
+            grid,
+        )?),
     })
 }
 
@@ -91,8 +85,7 @@ pub fn run_one(
             let mut obs: [&mut dyn Observe; 1] = [&mut col];
             run(s, strategy.as_mut(), opts, &mut obs)
         }
-    }
-    .map_err(|e| AppError::Invalid(e.to_string()))?;
+    }?;
     Ok(StrategyRun {
         name: kind.name().to_string(),
         summary,
@@ -179,7 +172,7 @@ pub fn write_outputs(
             for (t, map) in &r.collected.cost_maps {
                 let mut buf = Vec::new();
                 map.write_csv_with_centres(&mut buf, d_xy)
-                    .map_err(|e| AppError::Output(e.to_string()))?;
+                    .map_err(AppError::write)?;
                 let p = cdir.join(format!("costmap_t{}.csv", fmt_time(*t)));
                 write_atomic(&p, &buf).map_err(AppError::io(&p))?;
                 files.push(p);
@@ -190,7 +183,7 @@ pub fn write_outputs(
                     &cdir,
                     &format!("costmap_t{}", fmt_time(*t)),
                 )
-                .map_err(|e| AppError::Output(e.to_string()))?;
+                .map_err(AppError::write)?;
                 files.extend(pngs);
             }
         }
@@ -293,7 +286,7 @@ pub fn write_outputs(
         scenario_toml: toml,
     };
     let p = out.join("summary.json");
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| AppError::Output(e.to_string()))?;
+    let text = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
     write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
     files.push(p);
     Ok(files)

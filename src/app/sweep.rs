@@ -232,7 +232,11 @@ pub fn sweep(s: &Scenario, opts: &SweepOptions) -> Result<SweepReport, AppError>
                 &RunOptions { seed_offset: seed },
                 &mut obs,
             )
-            .map_err(|e| AppError::Invalid(format!("{} seed {seed}: {e}", var.label)))?;
+            .map_err(|source| AppError::SweepRun {
+                label: var.label.clone(),
+                seed,
+                source,
+            })?;
             bar.set_message(format!("{} seed {seed}", var.label));
             bar.inc(1);
             Ok(((v, seed), r))
@@ -285,8 +289,11 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path) -> Result<SweepReport, AppErro
             let p = d.join(name);
             std::fs::read_to_string(&p).map_err(AppError::io(&p))
         };
-        let meta: SweepMeta = serde_json::from_str(&read("sweep.json")?)
-            .map_err(|e| AppError::Invalid(format!("{}: {e}", d.join("sweep.json").display())))?;
+        let meta: SweepMeta =
+            serde_json::from_str(&read("sweep.json")?).map_err(|source| AppError::Json {
+                path: d.join("sweep.json"),
+                source,
+            })?;
         metas.push(meta);
         rows.extend(parse_runs_csv(&read("runs.csv")?, &d.join("runs.csv"))?);
         timing.extend(parse_timing_csv(
@@ -372,7 +379,7 @@ fn write_all(
     put("runs.csv", &runs_csv(&rows))?;
     put("timing.csv", &timing_csv(&timing))?;
     put("scenario.toml", toml)?;
-    let js = serde_json::to_string_pretty(meta).map_err(|e| AppError::Output(e.to_string()))?;
+    let js = serde_json::to_string_pretty(meta).map_err(AppError::write)?;
     put("sweep.json", &js)?;
     let mut stats = SweepStats::new();
     if meta.shard.is_none() {
@@ -392,7 +399,7 @@ fn write_all(
             interval: INTERVAL,
             strategies: &stats,
         };
-        let js = serde_json::to_string_pretty(&doc).map_err(|e| AppError::Output(e.to_string()))?;
+        let js = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
         put("summary.json", &js)?;
         for m in BOX_METRICS {
             let p = out.join(format!("box_{m}.png"));

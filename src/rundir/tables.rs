@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::RunDirError;
-use crate::io::csv_table::{read_table, CsvError};
+use crate::io::csv_table::read_table;
 
 /// A timed position in grid metres.
 pub type Timed = (f64, [f64; 2]);
@@ -12,13 +12,9 @@ fn bad(path: &Path, line: usize, reason: impl std::fmt::Display) -> RunDirError 
     RunDirError::Invalid(format!("{}: line {line}: {reason}", path.display()))
 }
 
-fn invalid(e: CsvError) -> RunDirError {
-    RunDirError::Invalid(e.to_string())
-}
-
 /// Read `timeseries.csv`: the `x_i, y_i` columns per UAV against `t`.
 pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, RunDirError> {
-    let table = read_table(path, true).map_err(invalid)?;
+    let table = read_table(path, true)?;
     if table.headers.get(0) != Some("t") {
         return Err(bad(path, 1, "the header does not start with `t`"));
     }
@@ -41,7 +37,7 @@ pub fn read_flown(path: &Path) -> Result<Vec<Vec<Timed>>, RunDirError> {
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    invalid(table.error(*line, Some(c), format!("`{s}` is not a number")))
+                    RunDirError::Csv(table.error(*line, Some(c), format!("`{s}` is not a number")))
                 })
         };
         let t = num(0)?;
