@@ -155,10 +155,7 @@ pub(crate) fn export_strategy(
         .as_ref()
         .ok_or_else(|| AppError::Invalid(NEEDS_GEO.into()))?;
     let frame = geo.frame();
-    let epoch = geo
-        .epoch()
-        .transpose()
-        .map_err(|e| AppError::Invalid(e.to_string()))?;
+    let epoch = geo.epoch().transpose()?;
     let grid = s.grid();
     let d_xy = s.costmap.gamma_xy as f64 * s.grid.h;
     let d_t = s.costmap.dt_plan;
@@ -175,17 +172,18 @@ pub(crate) fn export_strategy(
         })
         .collect();
     for m in &missions {
-        crate::io::mission::qgc_wpl(m, &frame, settings)
-            .map_err(|e| AppError::Invalid(format!("{}: {e}", dir.display())))?;
+        crate::io::mission::qgc_wpl(m, &frame, settings).map_err(|source| AppError::Mission {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
     }
     let mut files = Vec::new();
-    let mission_err = |e: crate::io::mission::MissionError| AppError::Output(e.to_string());
     for (i, m) in missions.iter().enumerate() {
         let p = dir.join(format!("uav{}.plan", i + 1));
-        write_qgc_plan(&p, m, &frame, &grid, settings).map_err(mission_err)?;
+        write_qgc_plan(&p, m, &frame, &grid, settings).map_err(AppError::write)?;
         files.push(p);
         let p = dir.join(format!("uav{}.waypoints", i + 1));
-        write_qgc_wpl(&p, m, &frame, settings).map_err(mission_err)?;
+        write_qgc_wpl(&p, m, &frame, settings).map_err(AppError::write)?;
         files.push(p);
     }
     // GeoJSON: executed, flown, then every horizon; extra properties per feature.
@@ -228,7 +226,7 @@ pub(crate) fn export_strategy(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default());
     let p = dir.join("paths.geojson");
-    let text = serde_json::to_string(&gj).map_err(|e| AppError::Output(e.to_string()))?;
+    let text = serde_json::to_string(&gj).map_err(AppError::write)?;
     write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
     files.push(p);
     Ok(files)

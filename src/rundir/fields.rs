@@ -220,8 +220,8 @@ impl FieldsWriter {
     /// frames than are on disk (a new run into the same folder) starts the file anew.
     pub fn write(&mut self, dir: &Path, doc: &FieldsDoc) -> Result<usize, RunDirError> {
         let io = |p: &Path| {
-            let p = p.display().to_string();
-            move |e: std::io::Error| RunDirError::Output(format!("{p}: {e}"))
+            let path = p.to_path_buf();
+            move |source: std::io::Error| RunDirError::Write { path, source }
         };
         let fp = dir.join(FRAMES_FILE);
         let start = self.on_disk.filter(|&k| k <= doc.frames.len());
@@ -233,7 +233,7 @@ impl FieldsWriter {
         let mut largest = 0;
         for f in &doc.frames[start.unwrap_or(0)..] {
             let mut line = serde_json::to_vec(f)
-                .map_err(|e| RunDirError::Output(format!("{}: {e}", fp.display())))?;
+                .map_err(|e| io(&fp)(e.into()))?;
             line.push(b'\n');
             file.write_all(&line).map_err(io(&fp))?;
             largest = largest.max(line.len());
@@ -241,7 +241,7 @@ impl FieldsWriter {
         self.on_disk = Some(doc.frames.len());
         let hp = dir.join(FIELDS_FILE);
         let text = serde_json::to_string(doc)
-            .map_err(|e| RunDirError::Output(format!("{}: {e}", hp.display())))?;
+            .map_err(|e| io(&hp)(e.into()))?;
         crate::report::write_atomic(&hp, text.as_bytes()).map_err(io(&hp))?;
         Ok(largest.max(text.len()))
     }

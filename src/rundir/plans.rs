@@ -97,7 +97,7 @@ pub fn plan_lines(row: &PlanRow, n_uavs: usize) -> String {
 }
 
 fn invalid(e: CsvError) -> RunDirError {
-    RunDirError::Invalid(e.to_string())
+    RunDirError::Csv(e)
 }
 
 /// `m:n m:n …` as areas; `err` names the cell.
