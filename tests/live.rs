@@ -1432,6 +1432,7 @@ fn large_files_are_written_when_they_change_and_rows_appended() {
 
 /// The map shows each vehicle's state now: a UAV kept disarmed on deck for the whole
 /// run is "waiting" in `/api/state` with the mode it reports, the other "flying".
+#[cfg(feature = "serve")]
 #[test]
 fn the_map_shows_a_waiting_vehicle() {
     let s = for_t_end(20.0, "");
