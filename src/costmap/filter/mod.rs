@@ -86,15 +86,14 @@ pub(crate) fn cost_map(
             }
         }
     } else {
+        // ThetaTrace and Blend map tr Σ_θ first (Blend adds log det below); LogDet alone
+        // maps log det (Sensitivity was mapped above).
+        let log_det_first = form == FilterForm::LogDet;
         let (tr, ld) = horizon_filters(settings, input, t0)?;
         for (a, (tr, ld)) in tr.into_iter().zip(ld).enumerate() {
             let (m, nn) = (a % na.0 + 1, a / na.0 + 1);
             for k in 0..steps {
-                let first = match form {
-                    FilterForm::LogDet => ld[k],
-                    FilterForm::ThetaTrace | FilterForm::Blend => tr[k],
-                    FilterForm::Sensitivity => unreachable!("mapped above"),
-                };
+                let first = if log_det_first { ld[k] } else { tr[k] };
                 map.set(k + 1, m, nn, first);
                 second.set(k + 1, m, nn, ld[k]);
             }
