@@ -193,7 +193,10 @@ impl CostSource for Both {
         self.out.lock().unwrap().push(rec);
         // The map that flies: the Gramian map of the run's own measure.
         let note = String::new();
-        Ok((self.map(&mut memo, ctx, settings, gram, settings.measure, r0)?, note))
+        Ok((
+            self.map(&mut memo, ctx, settings, gram, settings.measure, r0)?,
+            note,
+        ))
     }
 }
 

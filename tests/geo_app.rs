@@ -290,15 +290,14 @@ mod netcdf_workflow {
         let frame = s.geo.as_ref().unwrap().frame();
         let plans = std::fs::read_to_string(a.join("plans.csv")).unwrap();
         // UAV 1's first area of each replan (plans.csv: a row per replan and UAV).
-        let first_areas: Vec<(f64, [usize; 2])> =
-            spillsense::app::read_plans(&a.join("plans.csv"))
-                .unwrap()
-                .into_iter()
-                .filter_map(|(t, areas)| {
-                    let &(m, n) = areas.first()?.first()?;
-                    Some((t, [m, n]))
-                })
-                .collect();
+        let first_areas: Vec<(f64, [usize; 2])> = spillsense::app::read_plans(&a.join("plans.csv"))
+            .unwrap()
+            .into_iter()
+            .filter_map(|(t, areas)| {
+                let &(m, n) = areas.first()?.first()?;
+                Some((t, [m, n]))
+            })
+            .collect();
         assert_eq!(first_areas.len(), 5, "replans at 0, 5, …, 20 s:\n{plans}");
         let plan: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(a.join("uav1.plan")).unwrap()).unwrap();

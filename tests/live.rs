@@ -1529,7 +1529,10 @@ fn guided_plans_start_where_the_uav_will_be_when_they_arrive() {
                     assert!((lead - 2.0).abs() < 1e-6, "UAV {i}: lead {lead} s");
                     let want = at(i, ts);
                     let d = ((qs[0] - want[0]).powi(2) + (qs[1] - want[1]).powi(2)).sqrt();
-                    assert!(d < 0.05, "UAV {i}: leg starts {d} m from where it is at {ts}");
+                    assert!(
+                        d < 0.05,
+                        "UAV {i}: leg starts {d} m from where it is at {ts}"
+                    );
                 }
                 checked += 1;
             }

@@ -157,7 +157,10 @@ pub fn session_report(s: &Session, out: &Path) -> String {
         let _ = writeln!(r, "  {k}: {v}");
     }
     let (bytes, file) = s.largest_write();
-    let _ = writeln!(r, "largest single write while flying: {bytes} bytes ({file})");
+    let _ = writeln!(
+        r,
+        "largest single write while flying: {bytes} bytes ({file})"
+    );
     let (bytes, file) = s.largest_write_at_end();
     if bytes > 0 {
         let _ = writeln!(r, "written once at the end: {file}, {bytes} bytes");

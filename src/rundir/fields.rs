@@ -232,16 +232,14 @@ impl FieldsWriter {
         .map_err(io(&fp))?;
         let mut largest = 0;
         for f in &doc.frames[start.unwrap_or(0)..] {
-            let mut line = serde_json::to_vec(f)
-                .map_err(|e| io(&fp)(e.into()))?;
+            let mut line = serde_json::to_vec(f).map_err(|e| io(&fp)(e.into()))?;
             line.push(b'\n');
             file.write_all(&line).map_err(io(&fp))?;
             largest = largest.max(line.len());
         }
         self.on_disk = Some(doc.frames.len());
         let hp = dir.join(FIELDS_FILE);
-        let text = serde_json::to_string(doc)
-            .map_err(|e| io(&hp)(e.into()))?;
+        let text = serde_json::to_string(doc).map_err(|e| io(&hp)(e.into()))?;
         crate::report::write_atomic(&hp, text.as_bytes()).map_err(io(&hp))?;
         Ok(largest.max(text.len()))
     }

@@ -86,11 +86,19 @@ pub fn plan_lines(row: &PlanRow, n_uavs: usize) -> String {
             row.t.to_string(),
             (u + 1).to_string(),
             row.status.clone(),
-            if areas.is_empty() { "none".into() } else { row.source.clone() },
+            if areas.is_empty() {
+                "none".into()
+            } else {
+                row.source.clone()
+            },
             secs(row.cost_seconds),
             secs(row.plan_seconds),
             text.join(" "),
-            if u == 0 { row.note.clone() } else { String::new() },
+            if u == 0 {
+                row.note.clone()
+            } else {
+                String::new()
+            },
         ]));
     }
     out
@@ -156,17 +164,29 @@ fn cell(table: &Table, rec: &csv::StringRecord, name: &str) -> String {
 }
 
 fn seconds(table: &Table, rec: &csv::StringRecord, name: &str) -> Option<f64> {
-    cell(table, rec, name).parse::<f64>().ok().filter(|v| v.is_finite())
+    cell(table, rec, name)
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
 }
 
 /// Format 2 and format 1's `live` layout: a row per replan and UAV.
-fn per_uav_rows(table: &Table, ct: usize, cu: usize, ca: usize) -> Result<Vec<PlanRow>, RunDirError> {
+fn per_uav_rows(
+    table: &Table,
+    ct: usize,
+    cu: usize,
+    ca: usize,
+) -> Result<Vec<PlanRow>, RunDirError> {
     let mut out: Vec<PlanRow> = Vec::new();
     for (line, rec) in &table.rows {
         let t = time(table, rec, *line, ct)?;
         let us = rec.get(cu).unwrap_or("");
         let uav: usize = us.parse().ok().filter(|u| *u >= 1).ok_or_else(|| {
-            invalid(table.error(*line, Some(cu), format!("`{us}` is not a UAV number (1, 2, …)")))
+            invalid(table.error(
+                *line,
+                Some(cu),
+                format!("`{us}` is not a UAV number (1, 2, …)"),
+            ))
         })?;
         let areas = parse_areas(rec.get(ca).unwrap_or(""), |why| {
             invalid(table.error(*line, Some(ca), why))
@@ -264,7 +284,9 @@ mod tests {
         assert_eq!(read_plan_rows(&p).unwrap(), rows);
         assert_eq!(
             read_plans(&p).unwrap(),
-            rows.iter().map(|r| (r.t, r.areas.clone())).collect::<Vec<_>>()
+            rows.iter()
+                .map(|r| (r.t, r.areas.clone()))
+                .collect::<Vec<_>>()
         );
 
         // Format 1, run's layout.
@@ -275,7 +297,10 @@ mod tests {
         .unwrap();
         let r = read_plan_rows(&p).unwrap();
         assert_eq!(r[0].areas, vec![vec![(1, 1), (2, 1)], vec![(5, 5)]]);
-        assert_eq!((r[0].cost_seconds, r[1].source.as_str()), (Some(0.1), "none"));
+        assert_eq!(
+            (r[0].cost_seconds, r[1].source.as_str()),
+            (Some(0.1), "none")
+        );
         // Format 1, live's layout, grouped by time; UAV 1 without a row has no plan.
         std::fs::write(
             &p,
@@ -292,6 +317,9 @@ mod tests {
         // Neither layout: the expected header is named.
         std::fs::write(&p, "a,b\n1,2\n").unwrap();
         let e = read_plan_rows(&p).unwrap_err().to_string();
-        assert!(e.contains("line 1") && e.contains("t,uav,status,source"), "{e}");
+        assert!(
+            e.contains("line 1") && e.contains("t,uav,status,source"),
+            "{e}"
+        );
     }
 }

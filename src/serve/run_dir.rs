@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 use crate::io::csv_table::read_table;
-use crate::rundir::{read_new_frames, FieldsDoc};
 pub use crate::rundir::PlanRow;
+use crate::rundir::{read_new_frames, FieldsDoc};
 
 /// The files of a strategy folder, by name.
 pub const TIMESERIES: &str = "timeseries.csv";
