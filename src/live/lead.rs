@@ -23,6 +23,8 @@
 //! (0.1 s of vehicle time), a leg start 1–2 m ahead of where the UAV is.
 use std::collections::VecDeque;
 
+use statrs::statistics::{Data, Median};
+
 /// Replans whose delivery delays the median is taken over.
 const WINDOW: usize = 5;
 
@@ -74,15 +76,8 @@ impl DeliveryLead {
         if self.recent.is_empty() {
             return 0.0;
         }
-        let mut d: Vec<u64> = self.recent.iter().copied().collect();
-        d.sort_unstable();
-        let m = d.len();
-        let median = if m % 2 == 1 {
-            d[m / 2] as f64
-        } else {
-            0.5 * (d[m / 2 - 1] + d[m / 2]) as f64
-        };
-        rate * median
+        let d: Vec<f64> = self.recent.iter().map(|&x| x as f64).collect();
+        rate * Data::new(d).median()
     }
 }
 
