@@ -110,7 +110,7 @@ impl Observe for Collector {
         let row = crate::rundir::PlanRow {
             t,
             status: status_name(ev.status.as_ref()),
-            source: ev.source.map_or("none", crate::rundir::source_name).into(),
+            source: ev.source.map_or("none", |s| s.name()).into(),
             cost_seconds: Some(ev.cost_seconds),
             plan_seconds: Some(ev.plan_seconds),
             areas: ev

@@ -208,7 +208,7 @@ impl Session {
             self.vehicles[*i].previous_start = Some(*s);
         }
         let status = outcome.status.name();
-        let source = crate::rundir::source_name(outcome.source);
+        let source = outcome.source.name();
         let lead_s = self.lead.lead_s();
         self.decision(json!({"plan": j, "t": t, "status": status, "source": source,
             "uavs": active.iter().map(|a| a.0).collect::<Vec<_>>(), "plans": outcome.plans, "wall_ms": boundary_ms,
@@ -226,7 +226,7 @@ impl Session {
         self.out.plan_rows(&crate::rundir::PlanRow {
             t,
             status: status.to_string(),
-            source: crate::rundir::source_name(outcome.source).into(),
+            source: outcome.source.name().into(),
             cost_seconds: None,
             plan_seconds: None,
             areas,

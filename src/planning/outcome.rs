@@ -64,6 +64,19 @@ pub enum PlanSource {
     None,
 }
 
+impl PlanSource {
+    /// Its name in `plans.csv` and the live log (the serde name).
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanSource::Solver => "solver",
+            PlanSource::PreviousPlan => "previous_plan",
+            PlanSource::Fallback => "fallback",
+            PlanSource::Hold => "hold",
+            PlanSource::None => "none",
+        }
+    }
+}
+
 /// Effort of one fleet-planner solve.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct SearchStats {

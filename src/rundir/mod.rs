@@ -19,8 +19,8 @@ pub use fields::{
     GridDoc, StepSeries, Units, FIELDS_FILE, FIELDS_FORMAT, FRAMES_FILE,
 };
 pub use plans::{
-    plan_lines, plans_header, read_plan_rows, read_plans, source_name, PlanAreas, PlanRow,
-    PLANS_FILE, PLANS_HEADER,
+    plan_lines, plans_header, read_plan_rows, read_plans, PlanAreas, PlanRow, PLANS_FILE,
+    PLANS_HEADER,
 };
 pub use tables::{read_flown, Timed};
 

@@ -8,7 +8,7 @@
 //! - `t`: the replan's time, s; `uav`: 1-based;
 //! - `status`: the planner's (`optimal`, `feasible(gap=…)`, `timed_out`, `infeasible`,
 //!   `invalid`, `failed`; empty when no plan was made, e.g. a failed cost map);
-//! - `source`: where this UAV's plan came from, [`PlanSource`]'s name (`solver`,
+//! - `source`: where this UAV's plan came from, [`PlanSource::name`] (`solver`,
 //!   `previous_plan`, `fallback`, `hold`), or `none`: no plan for it (a failed replan,
 //!   or in `live` a vehicle waiting or lost);
 //! - `cost_seconds`, `plan_seconds`: wall s of the cost map (35)–(41) and the plan (42),
@@ -24,7 +24,6 @@ use std::path::Path;
 
 use super::RunDirError;
 use crate::io::csv_table::{read_table, record_line, CsvError, Table};
-use crate::planning::PlanSource;
 
 /// The file's name in a strategy's directory.
 pub const PLANS_FILE: &str = "plans.csv";
@@ -56,17 +55,6 @@ pub struct PlanRow {
     /// Per UAV (index 0 is UAV 1) its areas; empty: no plan for it.
     pub areas: PlanAreas,
     pub note: String,
-}
-
-/// The name `plans.csv` gives a plan's source.
-pub fn source_name(s: PlanSource) -> &'static str {
-    match s {
-        PlanSource::Solver => "solver",
-        PlanSource::PreviousPlan => "previous_plan",
-        PlanSource::Fallback => "fallback",
-        PlanSource::Hold => "hold",
-        PlanSource::None => "none",
-    }
 }
 
 /// The header line of format 2.
@@ -250,6 +238,14 @@ fn per_replan_rows(table: &Table, ct: usize, cp: usize) -> Result<Vec<PlanRow>, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn source_names_are_the_serde_names() {
+        use crate::planning::PlanSource::*;
+        for s in [Solver, PreviousPlan, Fallback, Hold, None] {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.name(), "{s:?}");
+        }
+    }
 
     #[test]
     fn format_2_round_trips_and_format_1_is_read() {
