@@ -16,8 +16,8 @@ addr=127.0.0.1:${SERVE_PORT:-8765}
 /usr/bin/time -v "$bin" live "$scen" --out "$out/live" --serve "$addr" \
   > "$out/live.txt" 2> "$out/live.time" &
 live_pid=$!
-# fly-sim starts once live has bound its UDP port (14570, hex 38EA, in /proc/net/udp).
-for _ in $(seq 600); do grep -q ":38EA " /proc/net/udp && break; sleep 0.1; done
+# fly-sim starts once live has bound its UDP port.
+"$(dirname "$0")/wait-for-live.sh" "$scen"
 "$bin" fly-sim "$scen" --speed "$speed" --truth "$out/truth.csv" > "$out/sim.txt" 2>&1 &
 sim_pid=$!
 

@@ -22,11 +22,8 @@ for s in "${scenarios[@]}"; do
     "$here/scenarios/live/$s.toml" > "$copy"
   "$bin" live "$copy" --out "$tmp/$s" > "$tmp/$s.live.txt" 2>&1 &
   live_pid=$!
-  # fly-sim starts once live has bound its (first) UDP port: /proc/net/udp lists it
-  # (local address ip:PORT in hex); a vehicle's clock starts when fly-sim does.
-  port=$(grep -m1 -o 'udpin:[0-9.]*:[0-9]*' "$copy" | sed 's/.*://')
-  hex=$(printf ':%04X ' "$port")
-  for _ in $(seq 600); do grep -q "$hex" /proc/net/udp && break; sleep 0.1; done
+  # fly-sim starts once live listens; a vehicle's clock starts when fly-sim does.
+  "$here/scripts/wait-for-live.sh" "$copy"
   "$bin" fly-sim "$copy" --speed 1 > "$tmp/$s.sim.txt" 2>&1 || true
   wait "$live_pid" || true
   rm -f "$copy"

@@ -29,6 +29,7 @@
 pub mod app;
 pub mod costmap;
 pub mod estimation;
+pub mod field_error;
 pub mod geo;
 pub mod grid;
 pub mod io;

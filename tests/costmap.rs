@@ -7,8 +7,9 @@ use std::sync::Arc;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use spillsense::costmap::{
-    cost_map, extended_a, extended_gramians, propagate, write_cost_map_pngs, CostMap, CostMapError,
-    CostMapInput, CostMapSettings, CostMapStatus, GramianReference, Measure, Transition,
+    cost_map, cost_map_with, extended_a, extended_gramians, propagate, write_cost_map_pngs,
+    CostMap, CostMapError, CostMapInput, CostMapSettings, CostMapStatus, GramianReference, Measure,
+    Transition,
 };
 use spillsense::grid::Grid;
 use spillsense::process::{
@@ -325,6 +326,16 @@ fn circle(centre: [f64; 2], tau: f64) -> [f64; 2] {
     [centre[0] + 50.0 * ph.cos(), centre[1] + 50.0 * ph.sin()]
 }
 
+/// The paper scenario's model and grid at `t = 100 s`, with the circle-flight samples of
+/// the 40 s before (the cost map's usual past horizon).
+fn paper_at_100_s() -> (ProcessModel, Grid, f64, Vec<(f64, MeasurementMatrix)>) {
+    let s = Scenario::paper();
+    let grid = s.grid();
+    let t = 100.0;
+    let samples = circle_samples(&grid, &CENTRES, t - 40.0, t, 0.5);
+    (s.process_model(), grid, t, samples)
+}
+
 fn circle_samples(
     grid: &Grid,
     centres: &[[f64; 2]],
@@ -527,11 +538,7 @@ fn well_posed_measures_rank_areas_the_same_at_two_quadrature_steps() {
 
 #[test]
 fn blend_is_the_weighted_sum_of_the_normalised_trace_and_log_det_maps() {
-    let s = Scenario::paper();
-    let model = s.process_model();
-    let grid = s.grid();
-    let t = 100.0;
-    let samples = circle_samples(&grid, &CENTRES, t - 40.0, t, 0.5);
+    let (model, grid, t, samples) = paper_at_100_s();
     let map_of = |measure, blend_weight| {
         let settings = CostMapSettings {
             measure,
@@ -576,7 +583,75 @@ fn blend_is_the_weighted_sum_of_the_normalised_trace_and_log_det_maps() {
         blend_weight: 1.5,
         ..Default::default()
     };
-    assert_eq!(bad.validate(&grid).unwrap_err().0, "blend_weight");
+    assert_eq!(bad.validate(&grid).unwrap_err().path, "blend_weight");
+}
+
+/// A cost measure defined here, outside the crate, in one `impl`: `U = −log det(W̃ + Π)`
+/// from the eigenvalues of `W̃ + Π` (faer's symmetric eigensolver), where the crate's
+/// `log_det` takes the Cholesky factor. Adding a measure to the crate is this `impl`
+/// in a file of `src/costmap/measure/` and an arm of `Measure`.
+struct LogDetByEigenvalues;
+
+impl spillsense::costmap::CostMeasure for LogDetByEigenvalues {
+    fn about(&self) -> spillsense::costmap::About {
+        spillsense::costmap::About::of_posterior("log_det_by_eigenvalues")
+    }
+
+    fn value(&self, g: spillsense::costmap::Gramian<'_>) -> Result<f64, String> {
+        let (w, prior) = (g.w, g.prior);
+        // The crate's prior is stored in its lower triangle (as is W̃): mirror both.
+        let m = Mat::from_fn(w.nrows(), w.ncols(), |i, j| {
+            let (i, j) = if i >= j { (i, j) } else { (j, i) };
+            w[(i, j)] + prior[(i, j)]
+        });
+        let eig = m
+            .self_adjoint_eigenvalues(faer::Side::Lower)
+            .map_err(|e| format!("{e:?}"))?;
+        if eig[0] <= 0.0 {
+            return Err(format!(
+                "W̃ + Π is not positive definite: λ_min = {}",
+                eig[0]
+            ));
+        }
+        Ok(-eig.iter().map(|l| l.ln()).sum::<f64>())
+    }
+}
+
+#[test]
+fn a_measure_defined_outside_the_crate_builds_the_same_map_as_its_builtin_twin() {
+    let (model, _, t, samples) = paper_at_100_s();
+    let settings = CostMapSettings {
+        measure: Measure::LogDet,
+        ..Default::default()
+    };
+    let mut input = CostMapInput::new(&model, t);
+    input.samples = &samples;
+    let builtin = cost_map(&settings, &input).unwrap().map;
+    let ours = cost_map_with(&settings, &input, &LogDetByEigenvalues)
+        .unwrap()
+        .map;
+    // log det of a 162 × 162 matrix with eigenvalues spread over many decades: the
+    // Cholesky and eigenvalue routes agree to round-off of the sum of 162 logarithms,
+    // 1e-9 relative to the map's spread (the planner only compares entries).
+    let v = builtin.values();
+    let spread = v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - v.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(spread > 0.0);
+    for (i, (a, b)) in v.iter().zip(ours.values()).enumerate() {
+        assert!((a - b).abs() <= 1e-9 * spread, "entry {i}: {a} vs {b}");
+    }
+    // The filter engine has no form for it, and says so by name.
+    let filter = CostMapSettings {
+        engine: spillsense::costmap::CostEngine::Filter,
+        ..settings
+    };
+    let e = cost_map_with(&filter, &input, &LogDetByEigenvalues).unwrap_err();
+    assert!(e.to_string().contains("log_det_by_eigenvalues"), "{e}");
+    // The crate's own rules carry the names of their enum arms.
+    for m in all() {
+        let name = serde_json::to_value(m).unwrap();
+        assert_eq!(name.as_str(), Some(m.rule().about().name), "{m:?}");
+    }
 }
 
 // ---------------------------------------------------------------- statuses, errors, output
@@ -678,11 +753,7 @@ fn writes_csv_and_pngs_atomically() {
 #[test]
 #[ignore = "timing; run with --ignored --nocapture"]
 fn timing_of_a_paper_size_cost_map() {
-    let s = Scenario::paper();
-    let model = s.process_model();
-    let grid = s.grid();
-    let t = 100.0;
-    let samples = circle_samples(&grid, &CENTRES, t - 40.0, t, 0.5);
+    let (model, _, t, samples) = paper_at_100_s();
     let psi = open_loop_psi(&model, t);
     println!("rayon threads: {}", rayon::current_num_threads());
     for spectrum in [false, true] {

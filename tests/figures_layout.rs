@@ -229,7 +229,10 @@ fn every_figure_of_compare_simulate_and_sweep_reads_well() {
     let kept = figure::take_copies(&out);
     assert_eq!(
         kept.len(),
-        app::BOX_METRICS.len(),
+        spillsense::simulation::Metric::all()
+            .iter()
+            .filter(|m| m.box_plot())
+            .count(),
         "{:?}",
         kept_names(&kept)
     );

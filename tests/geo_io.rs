@@ -109,18 +109,37 @@ fn geo_spec_parses_and_names_bad_fields() {
         Epoch::parse("2026-12-14 10:00:00").unwrap()
     );
     assert!(toml::from_str::<GeoSpec>("origin = [60.0, 5.0]\nrotaton_deg = 1.0").is_err());
+    // The key relative to `[geo]`, as every settings type reports it; the scenario
+    // puts it inside its section (`geo.origin[0]`, tests/scenario.rs).
     let bad = |t: &str| {
-        toml::from_str::<GeoSpec>(t)
+        let e = toml::from_str::<GeoSpec>(t)
             .unwrap()
             .validate()
-            .unwrap_err()
-            .to_string()
+            .unwrap_err();
+        assert!(e.to_string().starts_with(&format!("`{}`: ", e.path)), "{e}");
+        e.path
     };
-    assert!(bad("origin = [91.0, 5.0]").contains("geo.origin[0]"));
-    assert!(bad("origin = [60.0, 360.0]").contains("geo.origin[1]"));
-    assert!(bad("origin = [60.0, -180.5]").contains("geo.origin[1]"));
-    assert!(bad("origin = [60.0, 5.0]\nrotation_deg = nan").contains("geo.rotation_deg"));
-    assert!(bad("origin = [60.0, 5.0]\nstart_time = \"soon\"").contains("geo.start_time"));
+    assert_eq!(bad("origin = [91.0, 5.0]"), "origin[0]");
+    assert_eq!(bad("origin = [60.0, 360.0]"), "origin[1]");
+    assert_eq!(bad("origin = [60.0, -180.5]"), "origin[1]");
+    assert_eq!(
+        bad("origin = [60.0, 5.0]\nrotation_deg = nan"),
+        "rotation_deg"
+    );
+    assert_eq!(
+        bad("origin = [60.0, 5.0]\nstart_time = \"soon\""),
+        "start_time"
+    );
+    // In a scenario the key is whole.
+    let text = format!(
+        "{}\n[geo]\norigin = [91.0, 5.0]\n",
+        spillsense::scenario::Scenario::paper().to_toml()
+    );
+    let e = spillsense::scenario::Scenario::from_toml_str(&text, "s.toml").unwrap_err();
+    assert!(
+        e.to_string().contains("`geo.origin[0]`: latitude 91"),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------- AIS

@@ -611,7 +611,7 @@ fn settings_serde_defaults_and_validation() {
             "no_fly[1]",
         ),
     ] {
-        assert_eq!(bad.validate().unwrap_err().field, field);
+        assert_eq!(bad.validate().unwrap_err().path, field);
     }
 }
 

@@ -9,6 +9,9 @@ use spillsense::app::{
 use spillsense::costmap::Measure;
 use spillsense::planning::Backend;
 use spillsense::scenario::{Scenario, StrategyKind};
+use spillsense::simulation::Metric;
+
+const THETA: Metric = Metric::ThetaErrorIntegral;
 
 const VARIANTS: [&str; 5] = [
     "variant_tracks",
@@ -104,7 +107,7 @@ fn sharded_sweep_merges_to_the_unsharded_one() {
         .iter()
         .filter(|r| r.strategy == "random_cost")
         .collect();
-    assert_ne!(rc[0].theta_error_integral, rc[1].theta_error_integral);
+    assert_ne!(rc[0].metric(THETA), rc[1].metric(THETA));
     let st = &all.stats["circular"]["theta_error_integral"];
     assert_eq!(st.std, 0.0);
     println!("{}", markdown_table(&all.stats));
@@ -169,10 +172,7 @@ fn jitter_moves_the_uavs_per_seed_and_noise_spreads_the_runs() {
         },
     )
     .unwrap();
-    assert_ne!(
-        r.rows[0].theta_error_integral,
-        r.rows[1].theta_error_integral
-    );
+    assert_ne!(r.rows[0].metric(THETA), r.rows[1].metric(THETA));
     assert!(r.timing.iter().all(|t| t.copied_from_seed.is_none()));
 }
 
@@ -205,7 +205,7 @@ fn every_shipped_variant_runs_a_short_horizon() {
         assert_eq!(r.rows.len(), 5, "{name}");
         for row in &r.rows {
             assert!(
-                row.theta_error_integral.is_finite(),
+                row.metric(THETA).is_some_and(f64::is_finite),
                 "{name} {}",
                 row.strategy
             );

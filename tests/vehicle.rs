@@ -815,8 +815,8 @@ fn bad_spline_input_is_an_error_not_a_panic() {
 fn bad_params_name_the_field() {
     assert!(UavParams::default().validate().is_ok());
     let field_of = |p: UavParams| match p.validate() {
-        Err(VehicleError::InvalidParam { field, .. }) => field,
-        other => panic!("expected InvalidParam, got {other:?}"),
+        Err(e) => e.path,
+        Ok(()) => panic!("expected a field error"),
     };
     assert_eq!(
         field_of(UavParams {

@@ -75,19 +75,38 @@ impl Observe for Collector {
         self.fields.init(info);
     }
 
+    /// A row of `timeseries.csv` (a record without truth leaves its error cells empty).
     fn observe_step(&mut self, r: &StepRecord<'_>) {
         let mut f = vec![r.t.to_string()];
         f.extend(r.theta_hat.iter().map(|v| format!("{v:e}")));
-        for (i, (a, b)) in r.theta.iter().zip(r.theta_hat).enumerate() {
-            f.push(format!("{:e}", a - b));
-            self.theta_err[i].push((r.t, a - b));
+        let truth = r.truth.as_ref();
+        for (i, b) in r.theta_hat.iter().enumerate() {
+            match truth.and_then(|tr| tr.theta.get(i)) {
+                Some(a) => {
+                    f.push(format!("{:e}", a - b));
+                    self.theta_err[i].push((r.t, a - b));
+                }
+                None => f.push(String::new()),
+            }
         }
-        f.extend([r.theta_error, r.chi3_error, r.concentration_error].map(|v| format!("{v:e}")));
+        match truth {
+            Some(tr) => {
+                let e = [tr.theta_error, tr.chi3_error, tr.concentration_error];
+                f.extend(e.map(|v| format!("{v:e}")));
+                self.chi3.push((r.t, tr.chi3_error));
+                self.c_err.push((r.t, tr.concentration_error));
+            }
+            None => f.extend([String::new(), String::new(), String::new()]),
+        }
+        let cells = |v: Option<[f64; 2]>| v.map(|p| p.map(|x| format!("{x:.3}")));
         for (p, q) in r.positions.iter().zip(r.references) {
-            f.extend([p[0], p[1], q[0], q[1]].map(|v| format!("{v:.3}")));
-            if let Some(fr) = &self.frame {
+            f.extend(cells(*p).unwrap_or_default());
+            f.extend(cells(Some(*q)).unwrap_or_default());
+            if let (Some(fr), Some(p)) = (&self.frame, p) {
                 let (lat, lon) = fr.to_geodetic(*p);
                 f.extend([format!("{lat:.8}"), format!("{lon:.8}")]);
+            } else if self.frame.is_some() {
+                f.extend([String::new(), String::new()]);
             }
         }
         f.extend([
@@ -98,8 +117,6 @@ impl Observe for Collector {
         f.extend(r.theta_std.iter().map(|v| format!("{v:e}")));
         f.extend(r.theta_variance_factor.iter().map(|v| format!("{v:e}")));
         self.csv.push_str(&record_line(&f));
-        self.chi3.push((r.t, r.chi3_error));
-        self.c_err.push((r.t, r.concentration_error));
         self.fields.step(r);
     }
 
@@ -107,19 +124,8 @@ impl Observe for Collector {
         if let Some(c) = &ev.cost {
             self.cost_maps.push((t, c.clone()));
         }
-        let row = crate::rundir::PlanRow {
-            t,
-            status: status_name(ev.status.as_ref()),
-            source: ev.source.map_or("none", |s| s.name()).into(),
-            cost_seconds: Some(ev.cost_seconds),
-            plan_seconds: Some(ev.plan_seconds),
-            areas: ev
-                .plans
-                .iter()
-                .map(|p| p.iter().map(|a| (a.0, a.1)).collect())
-                .collect(),
-            note: ev.note.clone(),
-        };
+        let status = status_name(ev.status.as_ref());
+        let row = crate::rundir::PlanRow::of_event(t, ev, status, true);
         self.plan_log
             .push_str(&crate::rundir::plan_lines(&row, self.n_uavs));
     }

@@ -13,8 +13,7 @@ use crate::report::heatmap::{self, HeatMap, Overlay};
 use crate::report::lines::{self, LineChart, Panel, Series, PALETTE};
 use crate::report::write_atomic;
 use crate::scenario::{Scenario, StrategyKind};
-use crate::simulation::strategies::{Adaptive, Circular, Lawnmower, RandomCost, StaticSensors};
-use crate::simulation::{run, Observe, ProgressObserver, RunOptions, RunSummary, Strategy};
+use crate::simulation::{run, Metric, Observe, ProgressObserver, RunOptions, RunSummary, Strategy};
 
 /// One strategy's run: its summary and what was collected.
 pub struct StrategyRun {
@@ -23,45 +22,17 @@ pub struct StrategyRun {
     pub collected: Collector,
 }
 
-/// The strategy object of a kind.
+/// The strategy object of a kind ([`crate::simulation::strategies::strategy_for`]).
 pub fn build_strategy(
     s: &Scenario,
     kind: StrategyKind,
     seed_offset: u64,
 ) -> Result<Box<dyn Strategy>, AppError> {
-    let grid = s.grid();
-    let areas = s.costmap.areas(&grid);
-    let st = &s.strategies;
-    Ok(match kind {
-        StrategyKind::Static => Box::new(StaticSensors {
-            positions: st.fixed.positions.clone(),
-        }),
-        StrategyKind::Circular => Box::new(Circular {
-            spec: st.circular.clone(),
-        }),
-        StrategyKind::Lawnmower => Box::new(Lawnmower {
-            spec: st.lawnmower.clone(),
-            grid,
-            t_end: s.process.t_end,
-        }),
-        StrategyKind::RandomCost => Box::new(Adaptive::new(
-            "random_cost",
-            Box::new(RandomCost::new(
-                st.random_cost.seed.wrapping_add(seed_offset),
-                areas,
-            )),
-            &s.planner,
-            &s.costmap,
-            grid,
-        )?),
-        StrategyKind::Adaptive => Box::new(Adaptive::new(
-            "adaptive",
-            super::gramian_cost_source(s)?,
-            &s.planner,
-            &s.costmap,
-            grid,
-        )?),
-    })
+    Ok(crate::simulation::strategies::strategy_for(
+        s,
+        kind,
+        seed_offset,
+    )?)
 }
 
 /// Run one strategy, collecting its outputs.
@@ -151,78 +122,110 @@ pub fn write_outputs(
     write_atomic(&tp, toml.as_bytes()).map_err(AppError::io(&tp))?;
     files.push(tp);
     for r in runs {
-        let dir = out.join(&r.name);
-        ensure_dir(&dir)?;
-        for (name, text) in [
-            ("timeseries.csv", &r.collected.csv),
-            ("plans.csv", &r.collected.plan_log),
-        ] {
-            let p = dir.join(name);
-            write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
-            files.push(p);
-        }
-        // The map's snapshots (`spillsense serve`): see `rundir::fields`.
-        crate::rundir::FieldsWriter::default().write(&dir, &r.collected.fields.doc)?;
-        files.push(dir.join(crate::rundir::FRAMES_FILE));
-        files.push(dir.join(crate::rundir::FIELDS_FILE));
-        if s.strategies.write_cost_maps && !r.collected.cost_maps.is_empty() {
-            let cdir = dir.join("costmaps");
-            ensure_dir(&cdir)?;
-            let d_xy = s.costmap.gamma_xy as f64 * s.grid.h;
-            for (t, map) in &r.collected.cost_maps {
-                let mut buf = Vec::new();
-                map.write_csv_with_centres(&mut buf, d_xy)
-                    .map_err(AppError::write)?;
-                let p = cdir.join(format!("costmap_t{}.csv", fmt_time(*t)));
-                write_atomic(&p, &buf).map_err(AppError::io(&p))?;
-                files.push(p);
-                let pngs = crate::costmap::write_cost_map_pngs(
-                    map,
-                    d_xy,
-                    *t,
-                    &cdir,
-                    &format!("costmap_t{}", fmt_time(*t)),
-                )
+        files.extend(write_run(s, &out.join(&r.name), r)?);
+    }
+    files.extend(write_error_figures(s, out, runs)?);
+    let frame = match &s.geo {
+        Some(g) => format!("{FRAME}; {}", g.frame().frame_description()),
+        None => FRAME.to_string(),
+    };
+    let doc = SummaryDoc {
+        scenario: &s.name,
+        frame: &frame,
+        strategies: runs.iter().map(|r| (r.name.clone(), &r.summary)).collect(),
+        scenario_toml: toml,
+    };
+    let p = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
+    write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
+    files.push(p);
+    Ok(files)
+}
+
+/// One strategy's folder `dir`: its time series, plans, the map's fields, the cost
+/// maps (when kept) and Figs 4–6.
+fn write_run(s: &Scenario, dir: &Path, r: &StrategyRun) -> Result<Vec<PathBuf>, AppError> {
+    let mut files = Vec::new();
+    ensure_dir(dir)?;
+    for (name, text) in [
+        ("timeseries.csv", &r.collected.csv),
+        ("plans.csv", &r.collected.plan_log),
+    ] {
+        let p = dir.join(name);
+        write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
+        files.push(p);
+    }
+    // The map's snapshots (`spillsense serve`): see `rundir::fields`.
+    crate::rundir::FieldsWriter::default().write(&dir, &r.collected.fields.doc)?;
+    files.push(dir.join(crate::rundir::FRAMES_FILE));
+    files.push(dir.join(crate::rundir::FIELDS_FILE));
+    if s.strategies.write_cost_maps && !r.collected.cost_maps.is_empty() {
+        let cdir = dir.join("costmaps");
+        ensure_dir(&cdir)?;
+        let d_xy = s.costmap.gamma_xy as f64 * s.grid.h;
+        for (t, map) in &r.collected.cost_maps {
+            let mut buf = Vec::new();
+            map.write_csv_with_centres(&mut buf, d_xy)
                 .map_err(AppError::write)?;
-                files.extend(pngs);
-            }
-        }
-        // Figs 4–6: |χ₃| with the sensor paths.
-        for (fig, snap) in r.collected.snapshots.iter().enumerate() {
-            for ext in ["png", "svg"] {
-                let overlays = snap
-                    .paths
-                    .iter()
-                    .enumerate()
-                    .map(|(i, p)| Overlay {
-                        label: format!("UAV {}", i + 1),
-                        points: p,
-                        color: if i % 2 == 0 {
-                            plotters::style::RGBColor(0, 0, 0)
-                        } else {
-                            plotters::style::RGBColor(255, 255, 255)
-                        },
-                        mark_end: true,
-                    })
-                    .collect();
-                let p = dir.join(format!("fig{}_chi3_t{}.{ext}", fig + 4, fmt_time(snap.t)));
-                heatmap::render(
-                    &HeatMap {
-                        title: format!("{}: |χ₃(t)| at t = {} s", r.name, fmt_time(snap.t)),
-                        grid: s.grid(),
-                        values: &snap.chi3_abs,
-                        range: None,
-                        unit: "|χ₃|".into(),
-                        overlays,
-                    },
-                    &p,
-                )
-                .map_err(AppError::Output)?;
-                files.push(p);
-            }
+            let p = cdir.join(format!("costmap_t{}.csv", fmt_time(*t)));
+            write_atomic(&p, &buf).map_err(AppError::io(&p))?;
+            files.push(p);
+            let pngs = crate::costmap::write_cost_map_pngs(
+                map,
+                d_xy,
+                *t,
+                &cdir,
+                &format!("costmap_t{}", fmt_time(*t)),
+            )
+            .map_err(AppError::write)?;
+            files.extend(pngs);
         }
     }
-    // Fig. 2: parameter errors θ_i − θ̂_i; Fig. 3: ‖χ₃‖ and ‖c − ĉ‖.
+    // Figs 4–6: |χ₃| with the sensor paths.
+    for (fig, snap) in r.collected.snapshots.iter().enumerate() {
+        for ext in ["png", "svg"] {
+            let overlays = snap
+                .paths
+                .iter()
+                .enumerate()
+                .map(|(i, p)| Overlay {
+                    label: format!("UAV {}", i + 1),
+                    points: p,
+                    color: if i % 2 == 0 {
+                        plotters::style::RGBColor(0, 0, 0)
+                    } else {
+                        plotters::style::RGBColor(255, 255, 255)
+                    },
+                    mark_end: true,
+                })
+                .collect();
+            let p = dir.join(format!("fig{}_chi3_t{}.{ext}", fig + 4, fmt_time(snap.t)));
+            heatmap::render(
+                &HeatMap {
+                    title: format!("{}: |χ₃(t)| at t = {} s", r.name, fmt_time(snap.t)),
+                    grid: s.grid(),
+                    values: &snap.chi3_abs,
+                    range: None,
+                    unit: "|χ₃|".into(),
+                    overlays,
+                },
+                &p,
+            )
+            .map_err(AppError::Output)?;
+            files.push(p);
+        }
+    }
+    Ok(files)
+}
+
+/// Fig. 2 (parameter errors `θ_i − θ̂_i`) and Fig. 3 (`‖χ₃‖` and `‖c − ĉ‖`), one series
+/// per strategy.
+fn write_error_figures(
+    s: &Scenario,
+    out: &Path,
+    runs: &[StrategyRun],
+) -> Result<Vec<PathBuf>, AppError> {
+    let mut files = Vec::new();
     let n_theta = s.sources.len();
     // One series per strategy, in the strategies' order and colours.
     fn per_run<'a>(
@@ -275,20 +278,6 @@ pub fn write_outputs(
             files.push(p);
         }
     }
-    let frame = match &s.geo {
-        Some(g) => format!("{FRAME}; {}", g.frame().frame_description()),
-        None => FRAME.to_string(),
-    };
-    let doc = SummaryDoc {
-        scenario: &s.name,
-        frame: &frame,
-        strategies: runs.iter().map(|r| (r.name.clone(), &r.summary)).collect(),
-        scenario_toml: toml,
-    };
-    let p = out.join("summary.json");
-    let text = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
-    write_atomic(&p, text.as_bytes()).map_err(AppError::io(&p))?;
-    files.push(p);
     Ok(files)
 }
 
@@ -309,40 +298,21 @@ pub fn finished_report(runs: &[StrategyRun], wall_seconds: f64, out: &Path) -> S
 
 /// [`summary_table`] of `(strategy name, summary)` pairs.
 pub fn summary_table_of<'a>(runs: impl IntoIterator<Item = (&'a str, &'a RunSummary)>) -> String {
-    let mut t = format!(
-        "{:<12} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11} {:>11} {:>9} {:>7} {:>8}\n",
-        "strategy",
-        "∫|θ−θ̂|dt",
-        "∫‖c−ĉ‖dt",
-        "∫‖χ₃‖dt",
-        "|θ−θ̂|@100",
-        "|θ−θ̂|@300",
-        "‖c−ĉ‖@100",
-        "‖c−ĉ‖@300",
-        "θ±10% s",
-        "2σ@end",
-        "wall s"
-    );
-    let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
+    let columns: Vec<(Metric, &str, usize)> = Metric::all()
+        .iter()
+        .filter_map(|&m| m.table_column().map(|(h, w)| (m, h, w)))
+        .collect();
+    let mut t = format!("{:<12}", "strategy");
+    for &(_, h, w) in &columns {
+        t.push_str(&format!(" {h:>w$}"));
+    }
+    t.push_str(&format!(" {:>8}\n", "wall s"));
     for (name, s) in runs {
-        t.push_str(&format!(
-            "{:<12} {:>12.4e} {:>12.4e} {:>12.4e} {:>11} {:>11} {:>11} {:>11} {:>9} {:>7} {:>8.2}\n",
-            name,
-            s.theta_error_integral,
-            s.concentration_error_integral,
-            s.chi3_error_integral,
-            f(s.theta_error_t100),
-            f(s.theta_error_t300),
-            f(s.concentration_error_t100),
-            f(s.concentration_error_t300),
-            // When every θᵢ is within 10 % for good, s (`theta_time_to_10pct_all`).
-            s.theta_time_to_10pct_all
-                .map_or("never".to_string(), |v| format!("{v:.0}")),
-            // The fraction of sources whose θᵢ is in θ̂ᵢ ± 2σᵢ at the end.
-            s.theta_coverage_end
-                .map_or("-".to_string(), |v| format!("{v:.2}")),
-            s.wall_seconds
-        ));
+        t.push_str(&format!("{name:<12}"));
+        for &(m, _, w) in &columns {
+            t.push_str(&format!(" {:>w$}", m.table_cell(m.of(s))));
+        }
+        t.push_str(&format!(" {:>8.2}\n", s.wall_seconds));
     }
     t
 }

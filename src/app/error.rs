@@ -47,7 +47,7 @@ pub enum AppError {
     Csv(#[from] CsvError),
     /// A `[geo]` value out of range; names the key.
     #[error(transparent)]
-    Geo(#[from] crate::geo::GeoError),
+    Geo(#[from] crate::field_error::FieldError),
     /// A JSON file that does not parse.
     #[error("{path}: {source}")]
     Json {

@@ -28,7 +28,9 @@ use super::AppError;
 use crate::geo::{Epoch, LocalFrame};
 use crate::grid::Grid;
 use crate::io::ais::{list_mmsis, read_ais_track, AisError, AisQuery, NumericTime};
-use crate::io::netcdf_reader::{current_extent, read_current, ForcingError, ForcingRequest};
+use crate::io::netcdf_reader::{
+    current_extent, read_current, Extent, Forcing, ForcingError, ForcingRequest,
+};
 use crate::io::FillPolicy;
 use crate::process::{cfl_dt_max_over, cfl_samples, Advection, SourceTrack};
 use crate::report::write_atomic;
@@ -207,54 +209,8 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
             ),
         ));
     }
-    let first = Epoch {
-        unix_seconds: ext.time_unix.0,
-    };
-    let epoch = match &o.start {
-        Some(s) => parse_time("--start", s)?,
-        None => first,
-    };
-    let t_start = match &o.incident {
-        Some(s) => {
-            let t = parse_time("--incident", s)?.unix_seconds - epoch.unix_seconds;
-            if t > 0.0 {
-                return Err(bad(
-                    "--incident",
-                    "is after the start: the leaks begin before estimation does, or at it",
-                ));
-            }
-            t
-        }
-        None => 0.0,
-    };
+    let (epoch, t_start) = time_window(o, &ext)?;
     let t_end = o.duration_s;
-    let (f0, f1) = (
-        epoch.scenario_seconds(ext.time_unix.0),
-        epoch.scenario_seconds(ext.time_unix.1),
-    );
-    if t_start < f0 - 1e-6 {
-        return Err(bad(
-            if o.incident.is_some() { "--incident" } else { "--start" },
-            format!(
-                "the current begins at {}, {:.0} s after the {} ({}): start later or get an earlier forecast",
-                first.to_iso8601(),
-                f0 - t_start,
-                if o.incident.is_some() { "incident" } else { "start" },
-                Epoch { unix_seconds: epoch.unix_seconds + t_start }.to_iso8601()
-            ),
-        ));
-    }
-    if t_end > f1 + 1e-6 {
-        return Err(bad(
-            "--duration",
-            format!(
-                "the current ends at {}, {:.0} s before the run would: use --duration {:.0} or less, or a longer forecast",
-                Epoch { unix_seconds: ext.time_unix.1 }.to_iso8601(),
-                t_end - f1,
-                f1.max(0.0)
-            ),
-        ));
-    }
     let forcing = read_current(
         &o.current,
         &ForcingRequest {
@@ -267,77 +223,14 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
         },
     )
     .map_err(forcing)?;
-    let (bound, _) = cfl_dt_max_over(
-        Advection::Tvd,
-        &grid,
-        &forcing.flow,
-        DIFFUSION,
-        (t_start, t_end),
-        cfl_samples(t_start, t_end),
-    );
-    // Half the bound, rounded down to a tenth of a second, at most 1 s.
-    let dt = if bound.is_finite() {
-        ((0.5 * bound).min(1.0) * 10.0).floor() / 10.0
-    } else {
-        1.0
-    };
-    if dt < 0.1 {
-        return Err(bad(
-            "--resolution",
-            format!(
-                "at {} m the forecast's current needs steps under {:.3} s (TVD positivity \
-                 bound {bound:.3} s), too many for a run: use a coarser --resolution",
-                grid.h,
-                0.5 * bound
-            ),
-        ));
-    }
+    let (dt, bound) = choose_dt(&grid, &forcing, t_start, t_end)?;
 
     // The ships that cross the area.
-    let mmsis = list_mmsis(&o.ais).map_err(ais)?;
-    let inside = |p: [f64; 2]| p[0] > 0.0 && p[1] > 0.0 && p[0] < side && p[1] < side_y;
-    let mut sources = Vec::new();
-    for &mmsi in &mmsis {
-        let q = AisQuery {
-            mmsi,
-            frame: &frame,
-            epoch,
-            numeric_time: NumericTime::UnixSeconds,
-        };
-        let tr = read_ais_track(&o.ais, &q).map_err(ais)?;
-        let n = ((t_end - t_start) / TRACK_SAMPLE_S).ceil() as usize;
-        if (0..=n).any(|k| inside(tr.track.position(t_start + k as f64 * TRACK_SAMPLE_S))) {
-            sources.push(mmsi);
-        }
-    }
-    if sources.is_empty() {
-        return Err(bad(
-            "--ais",
-            format!(
-                "no ship of {} is inside the area between {} and t = {t_end} s (MMSIs in the file: {}): check the area, the start, or the file",
-                o.ais.display(),
-                Epoch { unix_seconds: epoch.unix_seconds + t_start }.to_iso8601(),
-                mmsis.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
-            ),
-        ));
-    }
+    let area = [side, side_y];
+    let sources = ships_inside(o, &frame, epoch, [t_start, t_end], area)?;
 
     // The launch point and the UAVs' starts, 20 m apart along x.
-    let launch = frame.to_local(o.launch[0], o.launch[1]);
-    let spread = 20.0 * (o.uavs - 1) as f64;
-    if !(launch[0] > grid.h
-        && launch[1] > grid.h
-        && launch[0] + spread < side - grid.h
-        && launch[1] < side_y - grid.h)
-    {
-        return Err(bad(
-            "--launch",
-            format!(
-                "{},{} is {:.0} m east, {:.0} m north of the area's south-west corner: it must lie inside the area ({side:.0} m × {side_y:.0} m, one node from its edge, with {spread:.0} m for the UAVs side by side)",
-                o.launch[0], o.launch[1], launch[0], launch[1]
-            ),
-        ));
-    }
+    let launch = launch_point(o, &frame, &grid, area)?;
 
     // Planner timing.
     let d_xy = gamma as f64 * grid.h;
@@ -386,4 +279,164 @@ pub fn init(o: &InitOptions) -> Result<InitReport, AppError> {
         steps,
         dt,
     })
+}
+
+/// The clock of the run: the epoch of `t = 0` and the incident's `t_start ≤ 0`, both
+/// inside the forecast's time span.
+fn time_window(o: &InitOptions, ext: &Extent) -> Result<(Epoch, f64), AppError> {
+    let first = Epoch {
+        unix_seconds: ext.time_unix.0,
+    };
+    let epoch = match &o.start {
+        Some(s) => parse_time("--start", s)?,
+        None => first,
+    };
+    let t_start = match &o.incident {
+        Some(s) => {
+            let t = parse_time("--incident", s)?.unix_seconds - epoch.unix_seconds;
+            if t > 0.0 {
+                return Err(bad(
+                    "--incident",
+                    "is after the start: the leaks begin before estimation does, or at it",
+                ));
+            }
+            t
+        }
+        None => 0.0,
+    };
+    let t_end = o.duration_s;
+    let (f0, f1) = (
+        epoch.scenario_seconds(ext.time_unix.0),
+        epoch.scenario_seconds(ext.time_unix.1),
+    );
+    if t_start < f0 - 1e-6 {
+        return Err(bad(
+            if o.incident.is_some() { "--incident" } else { "--start" },
+            format!(
+                "the current begins at {}, {:.0} s after the {} ({}): start later or get an earlier forecast",
+                first.to_iso8601(),
+                f0 - t_start,
+                if o.incident.is_some() { "incident" } else { "start" },
+                Epoch { unix_seconds: epoch.unix_seconds + t_start }.to_iso8601()
+            ),
+        ));
+    }
+    if t_end > f1 + 1e-6 {
+        return Err(bad(
+            "--duration",
+            format!(
+                "the current ends at {}, {:.0} s before the run would: use --duration {:.0} or less, or a longer forecast",
+                Epoch { unix_seconds: ext.time_unix.1 }.to_iso8601(),
+                t_end - f1,
+                f1.max(0.0)
+            ),
+        ));
+    }
+    Ok((epoch, t_start))
+}
+
+/// The observer's step, s, and the TVD positivity bound it was chosen under.
+fn choose_dt(
+    grid: &Grid,
+    forcing: &Forcing,
+    t_start: f64,
+    t_end: f64,
+) -> Result<(f64, f64), AppError> {
+    let (bound, _) = cfl_dt_max_over(
+        Advection::Tvd,
+        grid,
+        &forcing.flow,
+        DIFFUSION,
+        (t_start, t_end),
+        cfl_samples(t_start, t_end),
+    );
+    // Half the bound, rounded down to a tenth of a second, at most 1 s.
+    let dt = if bound.is_finite() {
+        ((0.5 * bound).min(1.0) * 10.0).floor() / 10.0
+    } else {
+        1.0
+    };
+    if dt < 0.1 {
+        return Err(bad(
+            "--resolution",
+            format!(
+                "at {} m the forecast's current needs steps under {:.3} s (TVD positivity \
+                 bound {bound:.3} s), too many for a run: use a coarser --resolution",
+                grid.h,
+                0.5 * bound
+            ),
+        ));
+    }
+
+    Ok((dt, bound))
+}
+
+/// The MMSIs of the ships of `--ais` inside the area (`[x, y]` extent, m) at some time
+/// of `window`, sampled every `TRACK_SAMPLE_S`.
+fn ships_inside(
+    o: &InitOptions,
+    frame: &LocalFrame,
+    epoch: Epoch,
+    window: [f64; 2],
+    area: [f64; 2],
+) -> Result<Vec<u64>, AppError> {
+    let [t_start, t_end] = window;
+    let [side, side_y] = area;
+    let mmsis = list_mmsis(&o.ais).map_err(ais)?;
+    let inside = |p: [f64; 2]| p[0] > 0.0 && p[1] > 0.0 && p[0] < side && p[1] < side_y;
+    let mut sources = Vec::new();
+    for &mmsi in &mmsis {
+        let q = AisQuery {
+            mmsi,
+            frame,
+            epoch,
+            numeric_time: NumericTime::UnixSeconds,
+        };
+        let tr = read_ais_track(&o.ais, &q).map_err(ais)?;
+        let n = ((t_end - t_start) / TRACK_SAMPLE_S).ceil() as usize;
+        if (0..=n).any(|k| inside(tr.track.position(t_start + k as f64 * TRACK_SAMPLE_S))) {
+            sources.push(mmsi);
+        }
+    }
+    if sources.is_empty() {
+        return Err(bad(
+            "--ais",
+            format!(
+                "no ship of {} is inside the area between {} and t = {t_end} s (MMSIs in the file: {}): check the area, the start, or the file",
+                o.ais.display(),
+                Epoch { unix_seconds: epoch.unix_seconds + t_start }.to_iso8601(),
+                mmsis.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
+
+    Ok(sources)
+}
+
+/// The launch point in grid metres: inside the area, one node from its edge, with room
+/// for the UAVs side by side.
+fn launch_point(
+    o: &InitOptions,
+    frame: &LocalFrame,
+    grid: &Grid,
+    area: [f64; 2],
+) -> Result<[f64; 2], AppError> {
+    let [side, side_y] = area;
+    let launch = frame.to_local(o.launch[0], o.launch[1]);
+    let spread = 20.0 * (o.uavs - 1) as f64;
+    if !(launch[0] > grid.h
+        && launch[1] > grid.h
+        && launch[0] + spread < side - grid.h
+        && launch[1] < side_y - grid.h)
+    {
+        return Err(bad(
+            "--launch",
+            format!(
+                "{},{} is {:.0} m east, {:.0} m north of the area's south-west corner: it must lie inside the area ({side:.0} m × {side_y:.0} m, one node from its edge, with {spread:.0} m for the UAVs side by side)",
+                o.launch[0], o.launch[1], launch[0], launch[1]
+            ),
+        ));
+    }
+
+    Ok(launch)
 }

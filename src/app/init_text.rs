@@ -40,11 +40,19 @@ pub(super) struct Text<'a> {
 }
 
 pub(super) fn scenario_text(x: &Text) -> String {
+    let mut s = String::new();
+    place(&mut s, x);
+    process(&mut s, x);
+    estimation(&mut s, x);
+    fleet(&mut s, x);
+    s
+}
+
+/// The header, `[geo]` and `[grid]`.
+fn place(s: &mut String, x: &Text) {
     let o = &x.o;
     let g = x.grid;
     let (w, hgt) = ((g.nx + 1) as f64 * g.h, (g.ny + 1) as f64 * g.h);
-    let d_xy = x.gamma as f64 * g.h;
-    let mut s = String::new();
     let [la0, lo0, la1, lo1] = o.area;
     let _ = writeln!(
         s,
@@ -77,6 +85,11 @@ pub(super) fn scenario_text(x: &Text) -> String {
          nx = {}\nny = {}\nh = {:?}          # m (--resolution); domain [0, {w}] m x [0, {hgt}] m\n",
         g.nx, g.ny, g.h
     );
+}
+
+/// `[process]` (the simulated truth) and a `[[sources]]` per ship.
+fn process(s: &mut String, x: &Text) {
+    let o = &x.o;
     let _ = writeln!(
         s,
         "[process]   # the simulated truth of run/compare (live reads the sensors instead)\n\
@@ -115,6 +128,12 @@ pub(super) fn scenario_text(x: &Text) -> String {
             x.ais
         );
     }
+}
+
+/// `[sensing]`, `[observer]` and `[costmap]`.
+fn estimation(s: &mut String, x: &Text) {
+    let o = &x.o;
+    let d_xy = x.gamma as f64 * x.grid.h;
     let _ = writeln!(
         s,
         "[sensing]   # an IR/UV scanner: RESULTS.md measures these on response_5km.toml\n\
@@ -164,6 +183,12 @@ pub(super) fn scenario_text(x: &Text) -> String {
         x.dt_plan / 10.0,
         (2.0 * o.leak_guess).powi(2)
     );
+}
+
+/// `[planner]`, `[vehicle]`, the `[[uavs]]`, `[mission]`, `[strategies]` and `[live]`.
+fn fleet(s: &mut String, x: &Text) {
+    let o = &x.o;
+    let d_xy = x.gamma as f64 * x.grid.h;
     let _ = writeln!(
         s,
         "[planner]\n\
@@ -226,5 +251,4 @@ pub(super) fn scenario_text(x: &Text) -> String {
             i + 1
         );
     }
-    s
 }

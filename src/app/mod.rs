@@ -53,7 +53,7 @@ pub use live::{
 pub use simulate::{simulate, SimulateReport};
 pub use sweep::{merge_shards, sweep, variant_scenario, SweepOptions, SweepReport};
 pub use sweep_csv::runs_csv;
-pub use sweep_rows::{SweepRow, TimingRow, BOX_METRICS, METRICS};
+pub use sweep_rows::{SweepRow, TimingRow};
 pub use sweep_shard::{parse_shard, shard_from_env, shard_from_slurm, SLURM_SHARD_VARS};
 pub use sweep_stats::{stat, summarise, t975, Stat, SweepStats};
 pub use sweep_summary::{markdown_table, versus, Verdict, CONTROL};
@@ -81,14 +81,4 @@ pub(crate) fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     );
     pb.set_prefix(what.to_string());
     pb
-}
-
-/// The cost source of the adaptive strategy: the Gramian measure the scenario chooses.
-pub(crate) fn gramian_cost_source(
-    s: &crate::scenario::Scenario,
-) -> Result<Box<dyn crate::simulation::strategies::CostSource>, AppError> {
-    Ok(Box::new(crate::simulation::strategies::GramianCost {
-        sensor: s.sensing.model,
-        p3_initial: s.observer.p3_initial,
-    }))
 }

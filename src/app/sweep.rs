@@ -29,14 +29,14 @@ use serde::{Deserialize, Serialize};
 
 use super::sweep_csv::{parse_runs_csv, parse_timing_csv, runs_csv, summary_csv, timing_csv};
 use super::sweep_plot::box_plot;
-use super::sweep_rows::{SweepRow, TimingRow, BOX_METRICS};
+use super::sweep_rows::{SweepRow, TimingRow};
 use super::sweep_stats::{summarise, SweepStats};
 use super::sweep_summary::markdown_table;
 use super::sweep_variant::Variant;
 use super::{build_strategy, ensure_dir, AppError};
 use crate::report::write_atomic;
 use crate::scenario::{Scenario, StrategyKind};
-use crate::simulation::{run, Observe, RunOptions, RunSummary};
+use crate::simulation::{run, Metric, Observe, RunOptions, RunSummary};
 
 #[derive(Clone, Debug)]
 pub struct SweepOptions {
@@ -401,8 +401,8 @@ fn write_all(
         };
         let js = serde_json::to_string_pretty(&doc).map_err(AppError::write)?;
         put("summary.json", &js)?;
-        for m in BOX_METRICS {
-            let p = out.join(format!("box_{m}.png"));
+        for &m in Metric::all().iter().filter(|m| m.box_plot()) {
+            let p = out.join(format!("box_{}.png", m.name()));
             box_plot(&meta.scenario, m, &rows, &p).map_err(AppError::Output)?;
             files.push(p);
         }

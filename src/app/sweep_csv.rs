@@ -9,30 +9,31 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::sweep_rows::{SweepRow, TimingRow, METRICS};
+use super::sweep_rows::{SweepRow, TimingRow};
 use super::sweep_stats::SweepStats;
 use super::AppError;
 use crate::io::csv_table::{CsvText, Shortest, Table};
+use crate::simulation::Metric;
 
-const RUNS_COLS: [&str; 17] = [
-    "strategy",
-    "seed",
-    "theta_error_integral",
-    "concentration_error_integral",
-    "chi3_error_integral",
-    "theta_error_t100",
-    "theta_error_t300",
-    "concentration_error_t100",
-    "concentration_error_t300",
-    "theta_time_to_10pct_all",
-    "theta_coverage_t600",
-    "theta_coverage_end",
+/// The columns of `runs.csv` before and after the metrics ([`Metric::all`], in order).
+const RUNS_HEAD: [&str; 2] = ["strategy", "seed"];
+const RUNS_TAIL: [&str; 5] = [
     "plans",
     "plans_optimal",
     "plans_failed",
     "limit_steps",
     "final_theta_hat",
 ];
+
+/// Every column of `runs.csv`.
+fn runs_cols() -> Vec<&'static str> {
+    let metrics = Metric::all().iter().map(|m| m.name());
+    RUNS_HEAD
+        .into_iter()
+        .chain(metrics)
+        .chain(RUNS_TAIL)
+        .collect()
+}
 
 const TIMING_COLS: [&str; 6] = [
     "strategy",
@@ -55,50 +56,6 @@ const SUMMARY_COLS: [&str; 10] = [
     "min",
     "max",
 ];
-
-/// A `runs.csv` record as written (field order = [`RUNS_COLS`]).
-#[derive(Serialize)]
-struct RunsOut<'a> {
-    strategy: &'a str,
-    seed: u64,
-    theta_error_integral: Shortest,
-    concentration_error_integral: Shortest,
-    chi3_error_integral: Shortest,
-    theta_error_t100: Option<Shortest>,
-    theta_error_t300: Option<Shortest>,
-    concentration_error_t100: Option<Shortest>,
-    concentration_error_t300: Option<Shortest>,
-    theta_time_to_10pct_all: Option<Shortest>,
-    theta_coverage_t600: Option<Shortest>,
-    theta_coverage_end: Option<Shortest>,
-    plans: usize,
-    plans_optimal: usize,
-    plans_failed: usize,
-    limit_steps: usize,
-    final_theta_hat: String,
-}
-
-/// A `runs.csv` record as read.
-#[derive(Deserialize)]
-struct RunsIn {
-    strategy: String,
-    seed: u64,
-    theta_error_integral: f64,
-    concentration_error_integral: f64,
-    chi3_error_integral: f64,
-    theta_error_t100: Option<f64>,
-    theta_error_t300: Option<f64>,
-    concentration_error_t100: Option<f64>,
-    concentration_error_t300: Option<f64>,
-    theta_time_to_10pct_all: Option<f64>,
-    theta_coverage_t600: Option<f64>,
-    theta_coverage_end: Option<f64>,
-    plans: usize,
-    plans_optimal: usize,
-    plans_failed: usize,
-    limit_steps: usize,
-    final_theta_hat: String,
-}
 
 #[derive(Serialize)]
 struct TimingOut<'a> {
@@ -134,10 +91,6 @@ struct SummaryOut<'a> {
     max: Shortest,
 }
 
-fn sh(v: Option<f64>) -> Option<Shortest> {
-    v.map(Shortest)
-}
-
 fn finish(w: CsvText, errors: Result<(), String>) -> String {
     // Every field is a scalar, so serialising cannot fail; keep the first error visible.
     debug_assert!(errors.is_ok(), "{errors:?}");
@@ -146,30 +99,20 @@ fn finish(w: CsvText, errors: Result<(), String>) -> String {
 
 /// The text of `runs.csv`.
 pub fn runs_csv(rows: &[SweepRow]) -> String {
-    let mut w = CsvText::new(RUNS_COLS);
-    let res = rows.iter().try_for_each(|r| {
+    let mut w = CsvText::new(runs_cols());
+    for r in rows {
+        let mut f = vec![r.strategy.clone(), r.seed.to_string()];
+        f.extend(
+            r.metrics
+                .iter()
+                .map(|v| v.map_or_else(String::new, |v| v.to_string())),
+        );
+        f.extend([r.plans, r.plans_optimal, r.plans_failed, r.limit_steps].map(|n| n.to_string()));
         let th: Vec<String> = r.final_theta_hat.iter().map(f64::to_string).collect();
-        w.row(&RunsOut {
-            strategy: &r.strategy,
-            seed: r.seed,
-            theta_error_integral: Shortest(r.theta_error_integral),
-            concentration_error_integral: Shortest(r.concentration_error_integral),
-            chi3_error_integral: Shortest(r.chi3_error_integral),
-            theta_error_t100: sh(r.theta_error_t100),
-            theta_error_t300: sh(r.theta_error_t300),
-            concentration_error_t100: sh(r.concentration_error_t100),
-            concentration_error_t300: sh(r.concentration_error_t300),
-            theta_time_to_10pct_all: sh(r.theta_time_to_10pct_all),
-            theta_coverage_t600: sh(r.theta_coverage_t600),
-            theta_coverage_end: sh(r.theta_coverage_end),
-            plans: r.plans,
-            plans_optimal: r.plans_optimal,
-            plans_failed: r.plans_failed,
-            limit_steps: r.limit_steps,
-            final_theta_hat: th.join(";"),
-        })
-    });
-    finish(w, res)
+        f.push(th.join(";"));
+        w.record(&f);
+    }
+    w.finish()
 }
 
 /// The text of `timing.csv`.
@@ -188,25 +131,27 @@ pub(crate) fn timing_csv(rows: &[TimingRow]) -> String {
     finish(w, res)
 }
 
-/// The text of `summary.csv`: per strategy, the metrics in [`METRICS`] order.
+/// The text of `summary.csv`: per strategy, the metrics in [`Metric::all`] order.
 pub(crate) fn summary_csv(stats: &SweepStats) -> String {
     let mut w = CsvText::new(SUMMARY_COLS);
     let res = stats.iter().try_for_each(|(k, ms)| {
-        METRICS.iter().try_for_each(|m| match ms.get(*m) {
-            Some(s) => w.row(&SummaryOut {
-                strategy: k,
-                metric: m,
-                n: s.n,
-                mean: Shortest(s.mean),
-                std: Shortest(s.std),
-                t_quantile: Shortest(s.t_quantile),
-                ci95_low: Shortest(s.ci95_low),
-                ci95_high: Shortest(s.ci95_high),
-                min: Shortest(s.min),
-                max: Shortest(s.max),
-            }),
-            None => Ok(()),
-        })
+        Metric::all()
+            .iter()
+            .try_for_each(|m| match ms.get(m.name()) {
+                Some(s) => w.row(&SummaryOut {
+                    strategy: k,
+                    metric: m.name(),
+                    n: s.n,
+                    mean: Shortest(s.mean),
+                    std: Shortest(s.std),
+                    t_quantile: Shortest(s.t_quantile),
+                    ci95_low: Shortest(s.ci95_low),
+                    ci95_high: Shortest(s.ci95_high),
+                    min: Shortest(s.min),
+                    max: Shortest(s.max),
+                }),
+                None => Ok(()),
+            })
     });
     finish(w, res)
 }
@@ -226,39 +171,50 @@ fn table(text: &str, path: &Path, cols: &[&str]) -> Result<Table, AppError> {
 
 /// Read the text of a `runs.csv` (`path` names it in errors).
 pub(crate) fn parse_runs_csv(text: &str, path: &Path) -> Result<Vec<SweepRow>, AppError> {
-    let t = table(text, path, &RUNS_COLS)?;
-    let theta_col = RUNS_COLS.len() - 1;
-    t.deserialize::<RunsIn>()?
-        .into_iter()
-        .map(|(line, r)| {
-            let final_theta_hat = r
-                .final_theta_hat
+    let cols = runs_cols();
+    let t = table(text, path, &cols)?;
+    let n_metrics = Metric::all().len();
+    t.rows
+        .iter()
+        .map(|(line, rec)| {
+            let field = |c: usize| rec.get(c).unwrap_or("");
+            let bad = |c: usize, why: &str| {
+                AppError::Csv(t.error(*line, Some(c), format!("`{}` {why}", field(c))))
+            };
+            let real = |c: usize| {
+                field(c)
+                    .parse::<f64>()
+                    .map_err(|_| bad(c, "is not a number"))
+            };
+            let whole = |c: usize| {
+                field(c)
+                    .parse::<u64>()
+                    .map_err(|_| bad(c, "is not a whole number (or out of range)"))
+            };
+            let metrics = (2..2 + n_metrics)
+                .map(|c| (!field(c).is_empty()).then(|| real(c)).transpose())
+                .collect::<Result<_, _>>()?;
+            let k = 2 + n_metrics;
+            let count = |c: usize| whole(c).map(|n| n as usize);
+            let theta_col = cols.len() - 1;
+            let final_theta_hat = field(theta_col)
                 .split(';')
                 .filter(|x| !x.is_empty())
                 .map(|x| {
                     x.parse::<f64>().map_err(|_| {
-                        let e = t.error(line, Some(theta_col), format!("`{x}` is not a number"));
+                        let e = t.error(*line, Some(theta_col), format!("`{x}` is not a number"));
                         AppError::Csv(e)
                     })
                 })
                 .collect::<Result<_, _>>()?;
             Ok(SweepRow {
-                strategy: r.strategy,
-                seed: r.seed,
-                theta_error_integral: r.theta_error_integral,
-                concentration_error_integral: r.concentration_error_integral,
-                chi3_error_integral: r.chi3_error_integral,
-                theta_error_t100: r.theta_error_t100,
-                theta_error_t300: r.theta_error_t300,
-                concentration_error_t100: r.concentration_error_t100,
-                concentration_error_t300: r.concentration_error_t300,
-                theta_time_to_10pct_all: r.theta_time_to_10pct_all,
-                theta_coverage_t600: r.theta_coverage_t600,
-                theta_coverage_end: r.theta_coverage_end,
-                plans: r.plans,
-                plans_optimal: r.plans_optimal,
-                plans_failed: r.plans_failed,
-                limit_steps: r.limit_steps,
+                strategy: field(0).to_string(),
+                seed: whole(1)?,
+                metrics,
+                plans: count(k)?,
+                plans_optimal: count(k + 1)?,
+                plans_failed: count(k + 2)?,
+                limit_steps: count(k + 3)?,
                 final_theta_hat,
             })
         })
@@ -285,26 +241,30 @@ pub(crate) fn parse_timing_csv(text: &str, path: &Path) -> Result<Vec<TimingRow>
 mod tests {
     use super::*;
 
-    /// The metric columns of `runs.csv` are [`METRICS`], in order, after strategy and seed.
+    /// The metric columns of `runs.csv` are [`Metric::all`], in order, after strategy
+    /// and seed.
     #[test]
     fn runs_columns_hold_the_metrics_in_order() {
-        assert_eq!(RUNS_COLS[2..2 + METRICS.len()], METRICS);
+        let names: Vec<&str> = Metric::all().iter().map(|m| m.name()).collect();
+        assert_eq!(runs_cols()[2..2 + names.len()], names[..]);
     }
 
     fn row(strategy: &str, seed: u64) -> SweepRow {
         SweepRow {
             strategy: strategy.into(),
             seed,
-            theta_error_integral: 0.1 + seed as f64,
-            concentration_error_integral: 1e-7,
-            chi3_error_integral: 12345.678,
-            theta_error_t100: Some(1.0),
-            theta_error_t300: None,
-            concentration_error_t100: Some(f64::MIN_POSITIVE),
-            concentration_error_t300: None,
-            theta_time_to_10pct_all: Some(600.5),
-            theta_coverage_t600: None,
-            theta_coverage_end: Some(2.0 / 3.0),
+            metrics: vec![
+                Some(0.1 + seed as f64),
+                Some(1e-7),
+                Some(12345.678),
+                Some(1.0),
+                None,
+                Some(f64::MIN_POSITIVE),
+                None,
+                Some(600.5),
+                None,
+                Some(2.0 / 3.0),
+            ],
             plans: 3,
             plans_optimal: 2,
             plans_failed: 1,

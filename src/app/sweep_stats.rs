@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use statrs::distribution::{Continuous, ContinuousCDF, Normal, StudentsT};
 
-use super::sweep_rows::{SweepRow, METRICS};
+use super::sweep_rows::SweepRow;
+use crate::simulation::Metric;
 
 /// Per strategy (sorted by label), per metric.
 pub type SweepStats = BTreeMap<String, BTreeMap<String, Stat>>;
@@ -99,11 +100,11 @@ pub fn summarise(rows: &[SweepRow]) -> SweepStats {
     }
     by.into_iter()
         .map(|(k, rs)| {
-            let m = METRICS
+            let m = Metric::all()
                 .iter()
                 .filter_map(|&m| {
                     let xs: Vec<f64> = rs.iter().filter_map(|r| r.metric(m)).collect();
-                    (!xs.is_empty()).then(|| (m.to_string(), stat(&xs)))
+                    (!xs.is_empty()).then(|| (m.name().to_string(), stat(&xs)))
                 })
                 .collect();
             (k.to_string(), m)

@@ -10,6 +10,7 @@ use std::fmt;
 
 use super::sweep_stats::Stat;
 use super::sweep_stats::SweepStats;
+use crate::simulation::Metric;
 
 /// The control strategy every row is compared with.
 pub const CONTROL: &str = "random_cost";
@@ -58,7 +59,10 @@ pub fn versus(x: &Stat, control: &Stat) -> Verdict {
 /// table (RESULTS.md, `summary.md`), with the verdict against [`CONTROL`] when the
 /// sweep ran it.
 pub fn markdown_table(stats: &SweepStats) -> String {
-    const METRICS: [&str; 2] = ["theta_error_integral", "concentration_error_integral"];
+    const METRICS: [&str; 2] = [
+        Metric::ThetaErrorIntegral.name(),
+        Metric::ConcentrationErrorIntegral.name(),
+    ];
     let control = stats.get(CONTROL);
     let mut t =
         String::from("| strategy | n | ∫‖θ−θ̂‖dt mean | 95 % CI | ∫‖c−ĉ‖dt mean | 95 % CI |");

@@ -22,8 +22,8 @@ use rayon::prelude::*;
 use super::extended::propagate;
 use super::gramian::{GramianWorkspace, Plan};
 use super::map::{CostMap, CostMapError};
-use super::measure::{MeasureWorkspace, Spectrum};
-use super::settings::{CostMapSettings, Measure};
+use super::measure::{CostMeasure, Evaluation, Gramian, MeasureWorkspace, Spectrum};
+use super::settings::CostMapSettings;
 use crate::estimation::Covariance;
 use crate::process::ProcessModel;
 use crate::sensing::{MeasurementMatrix, SensorModel, SensorRow};
@@ -44,7 +44,7 @@ pub struct CostMapInput<'a> {
     pub p3: Option<MatRef<'a, f64>>,
     /// `P₃(0) = p3_initial · I` when `p3` is `None` (Table III: 100).
     pub p3_initial: f64,
-    /// The observer's `Ψ(t)` (`n × N_θ`), required by [`Measure::Sensitivity`].
+    /// The observer's `Ψ(t)` (`n × N_θ`), required by [`super::Measure::Sensitivity`].
     pub psi: Option<MatRef<'a, f64>>,
     /// Compute the spectrum of every `W̃ᵏ_mn` for the diagnostics (one symmetric
     /// eigenvalue problem per area and step; always done for `InverseSigmaMin`).
@@ -141,7 +141,7 @@ pub struct CostMapDiagnostics {
 pub struct CostMapOutput {
     /// Raw `U_kmn` as the measure gives it (not normalised).
     pub map: CostMap,
-    /// For [`Measure::ThetaTraceLogDet`], the two raw maps it blends: the
+    /// For [`super::Measure::ThetaTraceLogDet`], the two raw maps it blends: the
     /// `theta_posterior_trace` and the `log_det` map (the same numbers those measures
     /// give, from the same Gramians); `None` for the other measures.
     pub parts: Option<(CostMap, CostMap)>,
@@ -280,25 +280,36 @@ pub fn cost_map(
     settings: &CostMapSettings,
     input: &CostMapInput<'_>,
 ) -> Result<CostMapOutput, CostMapError> {
+    cost_map_with(settings, input, settings.measure.rule())
+}
+
+/// [`cost_map`] of the measure `rule` in place of `settings.measure`: any
+/// [`CostMeasure`], a crate's own or one defined elsewhere.
+pub fn cost_map_with(
+    settings: &CostMapSettings,
+    input: &CostMapInput<'_>,
+    rule: &dyn CostMeasure,
+) -> Result<CostMapOutput, CostMapError> {
     if settings.uses_filter(input.model.n_states()) {
-        return super::filter::cost_map(settings, input);
+        return super::filter::cost_map(settings, input, rule);
     }
-    let measure = settings.measure;
+    let about = rule.about();
+    let evaluation = about.evaluation;
     let plan = Plan::new(settings, input)?;
     let (n, p) = (plan.n, plan.n_theta);
     let dim = n + p;
-    let prior = if measure.needs_prior() {
+    let prior = if about.needs_prior {
         prior_information(settings, input)?
     } else {
         Mat::zeros(0, 0)
     };
-    let psi_future = if measure == Measure::Sensitivity {
+    let psi_future = if evaluation == Evaluation::Sensitivity {
         psi_at_steps(settings, input)?
     } else {
         Vec::new()
     };
-    let want_spectrum = input.spectrum || measure == Measure::InverseSigmaMin;
-    let want_gramian = want_spectrum || measure != Measure::Sensitivity;
+    let want_spectrum = input.spectrum || about.wants_spectrum;
+    let want_gramian = want_spectrum || evaluation != Evaluation::Sensitivity;
 
     let results: Vec<Result<AreaResult, CostMapError>> = (0..plan.areas.len())
         .into_par_iter()
@@ -311,7 +322,7 @@ pub fn cost_map(
                     second: Vec::new(),
                     spectra: Vec::new(),
                 };
-                if measure == Measure::Sensitivity {
+                if evaluation == Evaluation::Sensitivity {
                     res.values = sensitivity_values(&plan.areas[a], &psi_future, p);
                 }
                 if !want_gramian {
@@ -330,19 +341,24 @@ pub fn cost_map(
                     } else {
                         None
                     };
-                    match (measure, spec) {
-                        (Measure::Sensitivity, _) => {}
-                        (Measure::InverseSigmaMin, Some(s)) => res.values.push(1.0 / s.sigma_min),
-                        (Measure::ThetaTraceLogDet, _) => {
+                    match evaluation {
+                        Evaluation::Sensitivity => {}
+                        Evaluation::TraceAndLogDet => {
                             let (tr, ld) = mw
                                 .theta_trace_and_log_det(w, prior.as_ref())
                                 .map_err(fail)?;
                             res.values.push(tr);
                             res.second.push(ld);
                         }
-                        _ => res
-                            .values
-                            .push(mw.value(measure, w, prior.as_ref()).map_err(fail)?),
+                        Evaluation::Value => {
+                            let g = Gramian {
+                                ws: mw,
+                                w,
+                                prior: prior.as_ref(),
+                                spectrum: spec,
+                            };
+                            res.values.push(rule.value(g).map_err(fail)?)
+                        }
                     }
                     Ok(())
                 })?;
@@ -367,7 +383,7 @@ pub fn cost_map(
         spectra.extend(r.spectra);
     }
     let mut parts = None;
-    if measure == Measure::ThetaTraceLogDet {
+    if evaluation == Evaluation::TraceAndLogDet {
         let blended = map.blend(&second, settings.blend_weight);
         parts = Some((std::mem::replace(&mut map, blended), second));
     }

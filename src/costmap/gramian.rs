@@ -144,7 +144,7 @@ impl Plan {
         let grid = model.grid;
         settings
             .validate(&grid)
-            .map_err(|(k, r)| CostMapError::Input(format!("costmap.{k}: {r}")))?;
+            .map_err(|e| CostMapError::Input(e.within("costmap").to_string()))?;
         let t = input.t;
         if !t.is_finite() {
             return Err(CostMapError::Input(format!("time t = {t} is not finite")));

@@ -19,13 +19,16 @@ mod plot;
 mod settings;
 
 pub use approximator::{
-    cost_map, CostMapDiagnostics, CostMapInput, CostMapOutput, CostMapStatus, SpectrumRange,
+    cost_map, cost_map_with, CostMapDiagnostics, CostMapInput, CostMapOutput, CostMapStatus,
+    SpectrumRange,
 };
 pub use extended::{extended_a, propagate, Transition, MAX_RK4_STEP};
 pub use gramian::{extended_gramians, Gramians};
 pub use map::{Area, CostMap, CostMapError};
-pub use measure::Spectrum;
+pub use measure::{
+    About, CostMeasure, Evaluation, FilterForm, Gramian, MeasureWorkspace, Spectrum,
+};
 pub use plot::write_cost_map_pngs;
 pub use settings::{
-    CostEngine, CostMapSettings, FilterForm, GramianReference, Measure, AUTO_GRAMIAN_MAX_STATES,
+    CostEngine, CostMapSettings, GramianReference, Measure, AUTO_GRAMIAN_MAX_STATES,
 };

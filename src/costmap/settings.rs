@@ -2,10 +2,13 @@
 //! §8, which fixes the values Table II lost).
 use serde::{Deserialize, Serialize};
 
+use crate::field_error::FieldError;
 use crate::grid::Grid;
 
 /// The measure that turns the extended Gramian `W̃` of an area into a cost `U_kmn`
-/// (lower is better for the planner, which minimises (42)).
+/// (lower is better for the planner, which minimises (42)). Each variant's rule, its
+/// properties and its value, is in its own file of `costmap/measure/`
+/// ([`Measure::rule`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 #[value(rename_all = "snake_case")]
@@ -28,48 +31,6 @@ pub enum Measure {
     /// `(1 − β)·Û(ThetaPosteriorTrace) + β·Û(LogDet)`, each map normalised to `[0, 1]`
     /// first, `β = blend_weight` (issue #9).
     ThetaTraceLogDet,
-}
-
-/// What the filter engine (`costmap::filter`) computes for a measure: the leak-rate
-/// posterior trace `tr(Σ_θ)`, the log-determinant, their blend, or the sensitivity.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FilterForm {
-    ThetaTrace,
-    LogDet,
-    /// `(1 − β)·Û(tr) + β·Û(log det)` of [`Measure::ThetaTraceLogDet`].
-    Blend,
-    Sensitivity,
-}
-
-impl Measure {
-    /// Whether the Gramian form adds the observer's prior information
-    /// `Π = blkdiag(P₃(t₀)⁻¹, Σ_θ(t₀)⁻¹)` to `W̃` (the measures of the predicted
-    /// posterior); the others read `W̃` (or `Ψ`) alone.
-    pub fn needs_prior(self) -> bool {
-        match self {
-            Measure::InverseSigmaMinPrior
-            | Measure::LogDet
-            | Measure::TraceInverse
-            | Measure::ThetaPosteriorTrace
-            | Measure::ThetaTraceLogDet => true,
-            Measure::InverseSigmaMin | Measure::ThetaBlockMinEig | Measure::Sensitivity => false,
-        }
-    }
-
-    /// The filter engine's form of this measure, or `None` when only the Gramian
-    /// engine computes it (a spectrum or the whole inverse, which the filter never forms).
-    pub fn filter_form(self) -> Option<FilterForm> {
-        match self {
-            Measure::ThetaTraceLogDet => Some(FilterForm::Blend),
-            Measure::ThetaPosteriorTrace => Some(FilterForm::ThetaTrace),
-            Measure::LogDet => Some(FilterForm::LogDet),
-            Measure::Sensitivity => Some(FilterForm::Sensitivity),
-            Measure::InverseSigmaMin
-            | Measure::InverseSigmaMinPrior
-            | Measure::TraceInverse
-            | Measure::ThetaBlockMinEig => None,
-        }
-    }
 }
 
 /// Which time the future part of (39) is referred to.
@@ -162,14 +123,14 @@ impl CostMapSettings {
         }
     }
 
-    /// `Err((key, reason))` for the first bad field.
-    pub fn validate(&self, grid: &Grid) -> Result<(), (String, String)> {
+    /// The first bad field, its key relative to `[costmap]`.
+    pub fn validate(&self, grid: &Grid) -> Result<(), FieldError> {
         if self.gamma_xy == 0
             || !grid.nx.is_multiple_of(self.gamma_xy)
             || !grid.ny.is_multiple_of(self.gamma_xy)
         {
-            return Err((
-                "gamma_xy".into(),
+            return Err(FieldError::new(
+                "gamma_xy",
                 format!(
                     "must be a positive divisor of both N_x = {} and N_y = {}, got {}",
                     grid.nx, grid.ny, self.gamma_xy
@@ -182,7 +143,10 @@ impl CostMapSettings {
             ("prior_theta_variance", self.prior_theta_variance),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err((k.into(), format!("must be positive and finite, got {v}")));
+                return Err(FieldError::new(
+                    k,
+                    format!("must be positive and finite, got {v}"),
+                ));
             }
         }
         // The prior information I/σ_θ² and the covariance (I/σ_θ² + …)⁻¹ are both
@@ -190,8 +154,8 @@ impl CostMapSettings {
         // [1e-100, 1e100] keeps both finite and non-zero.
         let var = self.prior_theta_variance;
         if !(1e-100..=1e100).contains(&var) {
-            return Err((
-                "prior_theta_variance".into(),
+            return Err(FieldError::new(
+                "prior_theta_variance",
                 format!(
                     "{var} (g/s)² is outside [1e-100, 1e100]: its inverse is the prior \
                      information, and both must stay representable"
@@ -199,26 +163,26 @@ impl CostMapSettings {
             ));
         }
         if !(self.t_past.is_finite() && self.t_past >= 0.0) {
-            return Err((
-                "t_past".into(),
+            return Err(FieldError::new(
+                "t_past",
                 format!("must be non-negative, got {}", self.t_past),
             ));
         }
         if !(0.0..=1.0).contains(&self.blend_weight) {
-            return Err((
-                "blend_weight".into(),
+            return Err(FieldError::new(
+                "blend_weight",
                 format!("must lie in [0, 1], got {}", self.blend_weight),
             ));
         }
         if self.steps == 0 {
-            return Err((
-                "steps".into(),
-                "the future horizon needs at least one step".into(),
+            return Err(FieldError::new(
+                "steps",
+                "the future horizon needs at least one step",
             ));
         }
         if self.quadrature_dt > self.dt_plan {
-            return Err((
-                "quadrature_dt".into(),
+            return Err(FieldError::new(
+                "quadrature_dt",
                 format!("must not exceed dt_plan = {}", self.dt_plan),
             ));
         }

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::covariance::CovarianceChoice;
+use crate::field_error::FieldError;
 
 /// The observer's current as a forecast of the truth's (`observer.forecast`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -149,8 +150,8 @@ impl ObserverSettings {
         self.model_error.map_or(self.q, |s| s * s)
     }
 
-    /// `Err((key, reason))` for the first bad field.
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// The first bad field, its key relative to `[observer]`.
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (k, v) in [
             ("p3_initial", self.p3_initial),
             ("q", self.q),
@@ -162,8 +163,8 @@ impl ObserverSettings {
             ("theta_prior_std", self.theta_prior_std.unwrap_or(1.0)),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err((
-                    k.into(),
+                return Err(FieldError::new(
+                    k,
                     format!(
                         "must be positive and finite (a positive-definite multiple of I), got {v}"
                     ),
@@ -177,42 +178,45 @@ impl ObserverSettings {
             ("theta_prior_std", self.theta_prior_std),
         ] {
             if v.is_some_and(|v| v > 1e150) {
-                return Err((
-                    k.into(),
+                return Err(FieldError::new(
+                    k,
                     format!("must be at most 1e150 (its square must stay finite), got {v:?}"),
                 ));
             }
         }
         if let Some(t) = self.leak_start {
             if !(t.is_finite() && t <= 0.0) {
-                return Err((
-                    "leak_start".into(),
+                return Err(FieldError::new(
+                    "leak_start",
                     format!("must be a finite time at or before t = 0 (s), got {t}"),
                 ));
             }
         }
         if let Some(f) = &self.forecast {
             if !(f.speed_factor.is_finite() && f.speed_factor >= 0.0 && f.speed_factor <= 10.0) {
-                return Err((
-                    "forecast.speed_factor".into(),
-                    format!("must be in [0, 10] (a forecast within an order of magnitude of the truth), got {}", f.speed_factor),
+                return Err(FieldError::new(
+                "forecast.speed_factor",
+                format!("must be in [0, 10] (a forecast within an order of magnitude of the truth), got {}", f.speed_factor),
                 ));
             }
             if !(f.rotation_deg.is_finite() && f.rotation_deg.abs() <= 180.0) {
-                return Err((
-                    "forecast.rotation_deg".into(),
+                return Err(FieldError::new(
+                    "forecast.rotation_deg",
                     format!("must be in [-180, 180] degrees, got {}", f.rotation_deg),
                 ));
             }
         }
         if self.localization_radius == 0 {
-            return Err((
-                "localization_radius".into(),
-                "must be at least 1 node (0 would keep only the variances)".into(),
+            return Err(FieldError::new(
+                "localization_radius",
+                "must be at least 1 node (0 would keep only the variances)",
             ));
         }
         if let Some(v) = self.theta_initial.iter().find(|v| !v.is_finite()) {
-            return Err(("theta_initial".into(), format!("must be finite, got {v}")));
+            return Err(FieldError::new(
+                "theta_initial",
+                format!("must be finite, got {v}"),
+            ));
         }
         Ok(())
     }

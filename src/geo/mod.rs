@@ -10,4 +10,4 @@ mod settings;
 
 pub use epoch::{days_from_civil, parse_datetime, Epoch};
 pub use frame::{wrap180, LocalFrame};
-pub use settings::{GeoError, GeoSpec};
+pub use settings::GeoSpec;

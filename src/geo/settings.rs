@@ -10,6 +10,7 @@
 //! Latitude must lie in [−90, 90], longitude in [−180, 360), the rotation be finite,
 //! and `start_time` (when given) parse as ISO 8601 ([`super::Epoch`]).
 use super::{Epoch, LocalFrame};
+use crate::field_error::FieldError;
 use serde::{Deserialize, Serialize};
 
 /// The `[geo]` section of a scenario.
@@ -26,22 +27,10 @@ pub struct GeoSpec {
     pub start_time: Option<String>,
 }
 
-/// A `[geo]` value out of range; names the key.
-#[derive(Debug, thiserror::Error)]
-#[error("`geo.{key}`: {reason}")]
-pub struct GeoError {
-    pub key: String,
-    pub reason: String,
-}
-
 impl GeoSpec {
-    pub fn validate(&self) -> Result<(), GeoError> {
-        let fail = |key: &str, reason: String| {
-            Err(GeoError {
-                key: key.into(),
-                reason,
-            })
-        };
+    /// The first bad field, its key relative to `[geo]`.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let fail = |key: &str, reason: String| Err(FieldError::new(key, reason));
         let [lat, lon] = self.origin;
         if !(-90.0..=90.0).contains(&lat) {
             return fail("origin[0]", format!("latitude {lat} is not in [-90, 90]"));
@@ -70,13 +59,11 @@ impl GeoSpec {
         LocalFrame::new(self.origin[0], self.origin[1], self.rotation_deg)
     }
 
-    /// The epoch, when `start_time` is given (call after [`Self::validate`]).
-    pub fn epoch(&self) -> Option<Result<Epoch, GeoError>> {
-        self.start_time.as_ref().map(|t| {
-            Epoch::parse(t).map_err(|reason| GeoError {
-                key: "start_time".into(),
-                reason,
-            })
-        })
+    /// The epoch, when `start_time` is given (call after [`Self::validate`]); an
+    /// error names the whole key, `geo.start_time`.
+    pub fn epoch(&self) -> Option<Result<Epoch, FieldError>> {
+        self.start_time
+            .as_ref()
+            .map(|t| Epoch::parse(t).map_err(|reason| FieldError::new("geo.start_time", reason)))
     }
 }

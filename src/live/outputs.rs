@@ -30,10 +30,13 @@ use super::registry::UploadKind;
 use super::session::Session;
 use crate::io::mission::{write_qgc_plan, UavMission};
 use crate::report::write_atomic;
-use crate::rundir::{EstimateRecorder, FieldFrame, FieldLog, FieldsDoc, FieldsWriter};
+use crate::rundir::{EstimateRecorder, FieldLog, FieldsWriter};
 use crate::scenario::Scenario;
+use crate::simulation::{Observe, PlanEvent, RunInfo, StepRecord};
 
-/// The outputs in memory.
+/// The outputs in memory. They record through [`Observe`], as `run`'s do: the session
+/// hands them a [`StepRecord`] (without truth) every `strategies.record_dt` and a
+/// [`PlanEvent`] every replan.
 pub struct Outputs {
     pub timeseries: String,
     pub plans: String,
@@ -42,7 +45,7 @@ pub struct Outputs {
     pub estimates: EstimateRecorder,
     /// `fields.json` for `spillsense serve`: `ĉ` and `sqrt(diag P₃)` every `D_t`, θ̂'s
     /// standard deviation and the sources' positions every record step; no truth.
-    pub fields: FieldsDoc,
+    pub fields: FieldLog,
     /// What is on disk already (module docs).
     pub written: Written,
 }
@@ -85,29 +88,25 @@ impl Outputs {
             let _ = write!(est, ",c_hat_{i}");
         }
         est.push('\n');
-        let mut estimates = EstimateRecorder::new(s.costmap.dt_plan);
-        estimates.tracks = vec![Vec::new(); n_uavs];
-        Self {
+        let mut fields = FieldLog::for_scenario(s);
+        fields.doc.theta = None; // unknown in a live run
+        let mut out = Self {
             timeseries: ts,
             plans: crate::rundir::plans_header(),
             uploads: "plan,uav,kind,outcome,wall_ms\n".into(),
             estimate_csv: est,
             written: Written::default(),
-            estimates,
-            fields: {
-                let mut f = FieldLog::for_scenario(s).doc;
-                f.strategy = "live".into();
-                f.n_uavs = n_uavs;
-                f.theta = None; // unknown in a live run
-                f
-            },
-        }
-    }
-
-    /// One replan's rows of `plans.csv` (a row per UAV; `crate::rundir::plan_lines`).
-    pub fn plan_rows(&mut self, row: &crate::rundir::PlanRow) {
-        self.plans
-            .push_str(&crate::rundir::plan_lines(row, self.fields.n_uavs));
+            estimates: EstimateRecorder::new(s.costmap.dt_plan),
+            fields,
+        };
+        out.observe_init(&RunInfo {
+            strategy: "live".into(),
+            n_uavs,
+            n_theta: s.sources.len(),
+            t_end: s.process.t_end,
+            scenario_toml: String::new(),
+        });
+        out
     }
 
     pub fn upload_row(
@@ -136,6 +135,52 @@ impl Outputs {
     }
 }
 
+impl Observe for Outputs {
+    fn observe_init(&mut self, info: &RunInfo) {
+        self.estimates.observe_init(info);
+        self.fields.init(info);
+    }
+
+    /// A row of `timeseries.csv` and of `estimate.csv`; `ĉ` and its standard error
+    /// every `D_t` for `estimate.nc` and the map.
+    fn observe_step(&mut self, r: &StepRecord<'_>) {
+        let mut row = format!("{}", r.t);
+        for th in r.theta_hat {
+            let _ = write!(row, ",{th:e}");
+        }
+        for (q, lost) in r.positions.iter().zip(r.lost) {
+            match q {
+                Some(q) => {
+                    let _ = write!(row, ",{:.3},{:.3}", q[0], q[1]);
+                }
+                None => row.push_str(",,"),
+            }
+            let _ = write!(row, ",{}", u8::from(*lost));
+        }
+        let _ = writeln!(row, ",{}", r.readings.unwrap_or(0));
+        self.timeseries.push_str(&row);
+        let mut e = format!("{}", r.t);
+        for c in r.estimate {
+            let _ = write!(e, ",{c:e}");
+        }
+        e.push('\n');
+        self.estimate_csv.push_str(&e);
+        self.estimates.observe_step(r);
+        self.fields.step(r);
+    }
+
+    /// One replan's rows of `plans.csv`, a row per UAV ([`crate::rundir::plan_lines`]).
+    /// Live measures no wall times here (the session is a function of its events; the
+    /// log's wall stamps and the latency summary say how long it took), so the time
+    /// columns stay empty.
+    fn observe_plan(&mut self, t: f64, ev: &PlanEvent) {
+        let status = ev.status.as_ref().map_or("none", |s| s.name()).into();
+        let row = crate::rundir::PlanRow::of_event(t, ev, status, false);
+        self.plans
+            .push_str(&crate::rundir::plan_lines(&row, self.fields.doc.n_uavs));
+    }
+}
+
 impl Session {
     /// The largest single write while the mission flew: bytes and the file's name.
     pub fn largest_write(&self) -> (usize, &str) {
@@ -148,68 +193,47 @@ impl Session {
         (w.0, &w.1)
     }
 
-    /// One row of the time series (and the estimate every `D_t`) at `t`.
+    /// The record at `t` ([`Observe::observe_step`] of the outputs).
     pub(super) fn record_row(&mut self, t: f64) {
         let t = (t * 1e9).round() / 1e9;
-        let mut row = format!("{t}");
-        for th in &self.asm.observer().theta_hat {
-            let _ = write!(row, ",{th:e}");
-        }
-        let mut readings = 0;
-        for (i, v) in self.vehicles.iter().enumerate() {
-            match v.position_at(t) {
-                Some(q) => {
-                    let _ = write!(row, ",{:.3},{:.3}", q[0], q[1]);
-                    self.out.estimates.tracks[i].push((t, q));
-                }
-                None => row.push_str(",,"),
-            }
-            let _ = write!(row, ",{}", u8::from(v.lost));
-            readings += usize::from(v.last_reading.is_some());
-        }
-        let _ = writeln!(row, ",{readings}");
-        self.out.timeseries.push_str(&row);
-        let mut chat = vec![0.0; self.asm.observer().n()];
-        self.asm.observer().c_hat(&mut chat);
-        let mut e = format!("{t}");
-        for c in &chat {
-            let _ = write!(e, ",{c:e}");
-        }
-        e.push('\n');
-        self.out.estimate_csv.push_str(&e);
-        let every = self.out.estimates.every_s;
-        let n_rec = self.out.estimates.times.len();
-        if t >= n_rec as f64 * every - 1e-9 {
-            let mut var = vec![0.0; self.asm.observer().n()];
-            self.asm.observer().variance(&mut var);
-            self.out.fields.frames.push(FieldFrame {
-                t,
-                estimate: chat.clone(),
-                std_error: var.iter().map(|v| v.max(0.0).sqrt()).collect(),
-                concentration: None,
-                chi3: None,
-            });
-            self.out.estimates.times.push(t);
-            self.out.estimates.estimate.push(chat);
-            self.out.estimates.variance.push(var);
-        }
-        let st = &mut self.out.fields.steps;
-        st.t.push(t);
-        st.theta_std.push(
-            self.asm
-                .theta_std()
-                .into_iter()
-                .map(|v| Some(v).filter(|v| v.is_finite()))
-                .collect(),
-        );
-        st.sources.push(
-            self.asm
-                .model()
-                .sources
-                .iter()
-                .map(|x| x.position(t))
-                .collect(),
-        );
+        let positions: Vec<Option<[f64; 2]>> =
+            self.vehicles.iter().map(|v| v.position_at(t)).collect();
+        let lost: Vec<bool> = self.vehicles.iter().map(|v| v.lost).collect();
+        let readings = self
+            .vehicles
+            .iter()
+            .filter(|v| v.last_reading.is_some())
+            .count();
+        let obs = self.asm.observer();
+        let (mut chat, mut var) = (vec![0.0; obs.n()], vec![0.0; obs.n()]);
+        obs.c_hat(&mut chat);
+        obs.variance(&mut var);
+        let theta_std = self.asm.theta_std();
+        let lambda = self.asm.theta_variance_factors();
+        let sources: Vec<[f64; 2]> = self
+            .asm
+            .model()
+            .sources
+            .iter()
+            .map(|x| x.position(t))
+            .collect();
+        self.out.observe_step(&StepRecord {
+            t,
+            theta_hat: &obs.theta_hat,
+            positions: &positions,
+            references: &[],
+            lost: &lost,
+            readings: Some(readings),
+            plan_status: None,
+            plan_seconds: 0.0,
+            limit_hit: false,
+            estimate: &chat,
+            variance: &var,
+            theta_std: &theta_std,
+            theta_variance_factor: &lambda,
+            sources: &sources,
+            truth: None,
+        });
         // New rows: the driver writes them (at most every `write_every_s`), so a
         // map of the running mission moves between replans.
         self.dirty = true;
@@ -289,7 +313,7 @@ impl Session {
             .out
             .written
             .fields
-            .write(&sub, &self.out.fields)
+            .write(&sub, &self.out.fields.doc)
             .map_err(|e| e.to_string())?;
         self.out
             .written

@@ -26,6 +26,7 @@ use crate::planning::{
     planner_for, PlanOutcome, PlanRequest, PlanSource, PlanStatus, Planner, PlannerSettings,
 };
 use crate::simulation::strategies::CostSource;
+use crate::simulation::{Observe, PlanEvent};
 use crate::vehicle::UavState;
 
 /// Recorded solves: written in a live run, read in a replay.
@@ -215,23 +216,24 @@ impl Session {
             "lead_s": lead_s}));
         self.latency.push((j, boundary_ms, None));
         let planned = outcome.plans.len() == active.len();
-        let mut areas = vec![Vec::new(); self.vehicles.len()];
+        let mut plans = vec![Vec::new(); self.vehicles.len()];
         if planned {
             for ((i, _), plan) in active.iter().zip(&outcome.plans) {
-                areas[*i] = plan.iter().map(|a| (a.0, a.1)).collect();
+                plans[*i] = plan.clone();
             }
         }
-        // Wall times are not measured here (the session is a function of its events;
-        // the log's wall stamps and the latency summary say how long it took).
-        self.out.plan_rows(&crate::rundir::PlanRow {
+        self.out.observe_plan(
             t,
-            status: status.to_string(),
-            source: outcome.source.name().into(),
-            cost_seconds: None,
-            plan_seconds: None,
-            areas,
-            note: String::new(),
-        });
+            &PlanEvent {
+                status: Some(outcome.status.clone()),
+                cost_seconds: 0.0,
+                plan_seconds: 0.0,
+                source: Some(outcome.source),
+                plans,
+                note: String::new(),
+                cost: None,
+            },
+        );
         if !planned {
             return;
         }

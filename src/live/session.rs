@@ -682,6 +682,6 @@ fn start_unix_s(s: &Scenario) -> Result<Option<f64>, String> {
     match s.geo.as_ref().and_then(|g| g.epoch()) {
         None => Ok(None),
         Some(Ok(e)) => Ok(Some(e.unix_seconds)),
-        Some(Err(e)) => Err(format!("geo.{}: {}", e.key, e.reason)),
+        Some(Err(e)) => Err(e.to_string()),
     }
 }

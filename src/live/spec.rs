@@ -16,6 +16,7 @@
 //! timeout_s = 3.0           # wall s of silence before the UAV counts as lost
 //! # signing_key_file = "key.hex"   # 32 bytes, raw or 64 hex digits
 //! ```
+use crate::field_error::FieldError;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
@@ -214,55 +215,53 @@ impl LiveSpec {
         group.iter().map(|&j| self.vehicles[j].system_id).collect()
     }
 
-    /// Errors name the key, e.g. `live.vehicles[1].sensor`.
-    pub fn validate(&self, n_uavs: usize) -> Result<(), String> {
+    /// The first bad field, its key relative to `[live]` (e.g. `vehicles[1].sensor`).
+    pub fn validate(&self, n_uavs: usize) -> Result<(), FieldError> {
         if self.vehicles.len() != n_uavs {
-            return Err(format!(
-                "`live.vehicles`: {} vehicles for {n_uavs} UAVs in [[uavs]]",
-                self.vehicles.len()
+            return Err(FieldError::new(
+                "vehicles",
+                format!(
+                    "{} vehicles for {n_uavs} UAVs in [[uavs]]",
+                    self.vehicles.len()
+                ),
             ));
         }
         if !(self.assimilation_lag_s.is_finite() && self.assimilation_lag_s >= 0.0) {
-            return Err(format!(
-                "`live.assimilation_lag_s`: must be finite and ≥ 0, got {}",
-                self.assimilation_lag_s
+            return Err(FieldError::new(
+                "assimilation_lag_s",
+                format!("must be finite and ≥ 0, got {}", self.assimilation_lag_s),
             ));
         }
         if !(self.fence_margin_m.is_finite() && self.fence_margin_m >= 0.0) {
-            return Err(format!(
-                "`live.fence_margin_m`: must be finite and ≥ 0 m, got {}",
-                self.fence_margin_m
+            return Err(FieldError::new(
+                "fence_margin_m",
+                format!("must be finite and ≥ 0 m, got {}", self.fence_margin_m),
             ));
         }
         for (i, v) in self.vehicles.iter().enumerate() {
-            let key = |k: &str| format!("`live.vehicles[{i}].{k}`");
-            Endpoint::parse(&v.connection).map_err(|e| format!("{}: {e}", key("connection")))?;
+            let bad = |k: &str, reason: String| {
+                Err(FieldError::new(format!("vehicles[{i}].{k}"), reason))
+            };
+            if let Err(e) = Endpoint::parse(&v.connection) {
+                return bad("connection", e.to_string());
+            }
             if v.system_id == 0 {
-                return Err(format!("{}: 0 is the broadcast id", key("system_id")));
+                return bad("system_id", "0 is the broadcast id".into());
             }
             if v.sensor.is_empty() || v.sensor.len() > 10 {
-                return Err(format!(
-                    "{}: `{}` must have 1 to 10 bytes",
-                    key("sensor"),
-                    v.sensor
-                ));
+                return bad("sensor", format!("`{}` must have 1 to 10 bytes", v.sensor));
             }
             if !(v.timeout_s.is_finite() && v.timeout_s > 0.0) {
-                return Err(format!(
-                    "{}: must be positive, got {}",
-                    key("timeout_s"),
-                    v.timeout_s
-                ));
+                return bad(
+                    "timeout_s",
+                    format!("must be positive, got {}", v.timeout_s),
+                );
             }
             if self.vehicles[..i]
                 .iter()
                 .any(|o| o.system_id == v.system_id)
             {
-                return Err(format!(
-                    "{}: {} is used twice",
-                    key("system_id"),
-                    v.system_id
-                ));
+                return bad("system_id", format!("{} is used twice", v.system_id));
             }
         }
         Ok(())

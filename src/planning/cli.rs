@@ -14,9 +14,10 @@ use serde_json::{json, Value};
 use super::outcome::{PlanSource, PlanStatus};
 use super::receding::RecedingPlanner;
 use super::request::{PlanRequest, RequestError};
-use super::settings::{PlannerSettings, SettingsError};
+use super::settings::PlannerSettings;
 use super::Planner;
 use crate::costmap::{Area, CostMap, CostMapError};
+use crate::field_error::FieldError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlanCliError {
@@ -28,7 +29,7 @@ pub enum PlanCliError {
     #[error("{path}: {source}")]
     Cost { path: PathBuf, source: CostMapError },
     #[error(transparent)]
-    Settings(#[from] SettingsError),
+    Settings(#[from] FieldError),
     #[error("{0}")]
     Request(#[from] RequestError),
     #[error("{got} --previous areas for {uavs} --start areas: give one per UAV or none")]

@@ -194,7 +194,7 @@ impl Planner for ExactPlanner {
         let t0 = Instant::now();
         if let Err(e) = self.settings.validate() {
             return PlanOutcome::without_plan(
-                PlanStatus::Invalid(e.to_string()),
+                PlanStatus::Invalid(e.within("planner").to_string()),
                 Backend::Exact,
                 t0.elapsed(),
             );

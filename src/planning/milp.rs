@@ -400,7 +400,7 @@ impl Planner for MilpPlanner {
         let backend = self.backend();
         if let Err(e) = self.settings.validate() {
             return PlanOutcome::without_plan(
-                PlanStatus::Invalid(e.to_string()),
+                PlanStatus::Invalid(e.within("planner").to_string()),
                 backend,
                 t0.elapsed(),
             );

@@ -53,7 +53,9 @@ pub use milp::MilpPlanner;
 pub use outcome::{PlanOutcome, PlanSource, PlanStatus, SearchStats};
 pub use receding::RecedingPlanner;
 pub use request::{PlanRequest, RequestError};
-pub use settings::{Backend, PlannerSettings, SettingsError, MAX_TIME_LIMIT_S};
+pub use settings::{Backend, PlannerSettings, MAX_TIME_LIMIT_S};
+
+use crate::field_error::FieldError;
 
 /// A trajectory planner for (42). Never panics on infeasible or invalid input: the
 /// outcome's status says what happened.
@@ -68,8 +70,8 @@ impl<P: Planner + ?Sized> Planner for Box<P> {
 }
 
 /// The planner `settings.backend` selects (validated settings).
-pub fn planner_for(settings: &PlannerSettings) -> Result<Box<dyn Planner + Send>, SettingsError> {
-    settings.validate()?;
+pub fn planner_for(settings: &PlannerSettings) -> Result<Box<dyn Planner + Send>, FieldError> {
+    settings.validate().map_err(|e| e.within("planner"))?;
     Ok(match settings.backend {
         Backend::Fleet => Box::new(FleetPlanner::new(settings.clone())),
         Backend::Exact => Box::new(ExactPlanner::new(settings.clone())),

@@ -13,9 +13,10 @@ use super::fallback::{complete_plan, fallback_plan};
 use super::grid::plan_cost;
 use super::outcome::{PlanOutcome, PlanSource};
 use super::request::PlanRequest;
-use super::settings::{PlannerSettings, SettingsError};
+use super::settings::PlannerSettings;
 use super::{planner_for, Planner};
 use crate::costmap::Area;
+use crate::field_error::FieldError;
 
 /// Wraps a planner; keeps the last plan it returned.
 pub struct RecedingPlanner<P: Planner = Box<dyn Planner + Send>> {
@@ -26,7 +27,7 @@ pub struct RecedingPlanner<P: Planner = Box<dyn Planner + Send>> {
 
 impl RecedingPlanner {
     /// The planner `settings.backend` selects, wrapped.
-    pub fn from_settings(settings: PlannerSettings) -> Result<Self, SettingsError> {
+    pub fn from_settings(settings: PlannerSettings) -> Result<Self, FieldError> {
         let inner = planner_for(&settings)?;
         Ok(Self::new(inner, settings))
     }

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::costmap::Area;
+use crate::field_error::FieldError;
 
 /// Which algorithm solves (42).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -85,15 +86,6 @@ impl Default for PlannerSettings {
     }
 }
 
-/// A settings field with a value outside its range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("planner settings: `{field}` {reason}")]
-pub struct SettingsError {
-    /// Key path of the offending field, e.g. `mip_rel_gap` or `no_fly[2]`.
-    pub field: String,
-    pub reason: String,
-}
-
 /// Largest `time_limit_s`, s (about 32 years, longer than any run). Every solve
 /// turns the limit into a `std::time::Duration` and a deadline `Instant::now() +
 /// limit`; far below this both stay representable (a `Duration` holds up to about
@@ -124,13 +116,8 @@ impl PlannerSettings {
     /// Check every field; the error names the key path of the first wrong one. A
     /// backend that is not compiled into this build is an error that names the
     /// feature to build with.
-    pub fn validate(&self) -> Result<(), SettingsError> {
-        let err = |field: &str, reason: String| {
-            Err(SettingsError {
-                field: field.into(),
-                reason,
-            })
-        };
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let err = |field: &str, reason: String| Err(FieldError::new(field, reason));
         if let Some(feature) = self.backend.missing_feature() {
             return err(
                 "backend",
@@ -200,7 +187,7 @@ mod tests {
     use super::*;
 
     fn field_of(s: PlannerSettings) -> String {
-        s.validate().unwrap_err().field
+        s.validate().unwrap_err().path
     }
 
     #[test]
@@ -246,7 +233,7 @@ mod tests {
             Ok(()) => assert!(cfg!(feature = "highs")),
             Err(e) => {
                 assert!(!cfg!(feature = "highs"));
-                assert_eq!(e.field, "backend");
+                assert_eq!(e.path, "backend");
                 assert!(e.reason.contains("cargo build --features highs"), "{e}");
             }
         }

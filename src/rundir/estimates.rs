@@ -52,7 +52,9 @@ impl Observe for EstimateRecorder {
         // The loop's clock accumulates steps (20.000000000000004 s); keep whole ns.
         let t = (r.t * 1e9).round() / 1e9;
         for (tr, p) in self.tracks.iter_mut().zip(r.positions) {
-            tr.push((t, *p));
+            if let Some(p) = p {
+                tr.push((t, *p));
+            }
         }
         if r.t >= self.next as f64 * self.every_s - 1e-9 {
             self.times.push(t);

@@ -196,8 +196,8 @@ impl FieldLog {
                 t,
                 estimate: r.estimate.to_vec(),
                 std_error: r.variance.iter().map(|v| v.max(0.0).sqrt()).collect(),
-                concentration: Some(r.concentration.to_vec()),
-                chi3: Some(r.chi3.to_vec()),
+                concentration: r.truth.as_ref().map(|tr| tr.concentration.to_vec()),
+                chi3: r.truth.as_ref().map(|tr| tr.chi3.to_vec()),
             });
             while self.next as f64 * every <= r.t + 1e-9 {
                 self.next += 1;

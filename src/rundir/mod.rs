@@ -52,5 +52,5 @@ pub enum RunDirError {
     Csv(#[from] crate::io::csv_table::CsvError),
     /// A `[geo]` value out of range (names the key).
     #[error(transparent)]
-    Geo(#[from] crate::geo::GeoError),
+    Geo(#[from] crate::field_error::FieldError),
 }

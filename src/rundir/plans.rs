@@ -24,6 +24,7 @@ use std::path::Path;
 
 use super::RunDirError;
 use crate::io::csv_table::{read_table, record_line, CsvError, Table};
+use crate::simulation::PlanEvent;
 
 /// The file's name in a strategy's directory.
 pub const PLANS_FILE: &str = "plans.csv";
@@ -55,6 +56,27 @@ pub struct PlanRow {
     /// Per UAV (index 0 is UAV 1) its areas; empty: no plan for it.
     pub areas: PlanAreas,
     pub note: String,
+}
+
+impl PlanRow {
+    /// The row of a replan's event at `t`, its status written as `status`; with
+    /// `timed`, the event's wall times (`run`'s rows), without, empty (`live`, whose
+    /// session is a function of its events).
+    pub fn of_event(t: f64, ev: &PlanEvent, status: String, timed: bool) -> Self {
+        Self {
+            t,
+            status,
+            source: ev.source.map_or("none", |s| s.name()).into(),
+            cost_seconds: timed.then_some(ev.cost_seconds),
+            plan_seconds: timed.then_some(ev.plan_seconds),
+            areas: ev
+                .plans
+                .iter()
+                .map(|p| p.iter().map(|a| (a.0, a.1)).collect())
+                .collect(),
+            note: ev.note.clone(),
+        }
+    }
 }
 
 /// The header line of format 2.

@@ -20,7 +20,7 @@ use rand_distr::StandardNormal;
 
 use super::assimilator::{Assimilator, Readings};
 use super::observe::Observe;
-use super::record::{RunInfo, RunSummary, Snapshot, StepRecord, ThetaAccuracy};
+use super::record::{RunInfo, RunSummary, Snapshot, StepRecord, StepTruth, ThetaAccuracy};
 use super::strategy::{Motion, PlanEvent, Strategy, StrategyError};
 use crate::estimation::{AdaptiveObserver, ObserverError};
 use crate::grid::Grid;
@@ -399,25 +399,30 @@ impl Recorder {
             let sources: Vec<[f64; 2]> =
                 truth.model.sources.iter().map(|s| s.position(t)).collect();
             let err = self.prev_err;
+            let positions: Vec<Option<[f64; 2]>> = fleet.q.iter().copied().map(Some).collect();
             let rec = StepRecord {
                 t,
-                theta,
                 theta_hat: &obs.theta_hat,
-                theta_error: err.0,
-                concentration_error: err.1,
-                chi3_error: err.2,
-                positions: &fleet.q,
+                positions: &positions,
                 references: &rp,
+                lost: &vec![false; fleet.q.len()],
+                readings: None,
                 plan_status: self.plan_status.as_ref(),
                 plan_seconds: self.plan_seconds,
                 limit_hit: fleet.limit_hit,
                 estimate: &self.chat,
                 variance: &var,
-                concentration: c,
-                chi3: &chi,
                 theta_std: &theta_std,
                 theta_variance_factor: &lambda,
                 sources: &sources,
+                truth: Some(StepTruth {
+                    theta,
+                    theta_error: err.0,
+                    concentration_error: err.1,
+                    chi3_error: err.2,
+                    concentration: c,
+                    chi3: &chi,
+                }),
             };
             for o in observers.iter_mut() {
                 o.observe_step(&rec);

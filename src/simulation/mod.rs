@@ -2,6 +2,7 @@
 //! planner on one timeline.
 mod assimilator;
 mod closed_loop;
+mod metric;
 mod observe;
 mod record;
 pub mod strategies;
@@ -10,6 +11,7 @@ pub(crate) mod theta_info;
 
 pub use assimilator::{Assimilator, Readings, DENSE_PRIOR_MAX_STATES};
 pub use closed_loop::{run, RunOptions, SimulationError};
+pub use metric::Metric;
 pub use observe::{Observe, ProgressObserver};
-pub use record::{RunInfo, RunSummary, Snapshot, StepRecord};
+pub use record::{RunInfo, RunSummary, Snapshot, StepRecord, StepTruth};
 pub use strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};

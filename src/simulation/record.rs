@@ -14,20 +14,23 @@ pub struct RunInfo {
     pub scenario_toml: String,
 }
 
-/// One row of the time series.
+/// One row of the time series: what the estimator knows at `t` (the closed loop and
+/// `live` alike), and the truth where there is one (a simulation).
 #[derive(Clone, Debug)]
 pub struct StepRecord<'a> {
     pub t: f64,
-    pub theta: &'a [f64],
     pub theta_hat: &'a [f64],
-    /// `‖θ − θ̂‖₂`.
-    pub theta_error: f64,
-    /// `‖c − ĉ‖₂`.
-    pub concentration_error: f64,
-    /// `‖χ₃‖₂ = ‖z − ẑ‖₂`.
-    pub chi3_error: f64,
-    pub positions: &'a [[f64; 2]],
+    /// Each UAV's position `q_i(t)`, m; `None` where it is not known (a live UAV not
+    /// heard from by `t`).
+    pub positions: &'a [Option<[f64; 2]>],
+    /// Each UAV's reference `r_i(t)`, m (empty where the references are the autopilot's,
+    /// in `live`).
     pub references: &'a [[f64; 2]],
+    /// Whether each UAV is lost (a live link gone silent); all `false` in a simulation.
+    pub lost: &'a [bool],
+    /// UAVs whose latest reading has come in (`live`); `None` in a simulation, whose
+    /// sensor model draws every reading itself.
+    pub readings: Option<usize>,
     /// Status of the latest plan (adaptive strategies).
     pub plan_status: Option<&'a PlanStatus>,
     /// Wall time of the latest cost map + plan, s.
@@ -38,10 +41,6 @@ pub struct StepRecord<'a> {
     pub estimate: &'a [f64],
     /// The diagonal of `P₃`: the observer's variance of each node's state.
     pub variance: &'a [f64],
-    /// The true concentration `c` on the grid (natural ordering).
-    pub concentration: &'a [f64],
-    /// `χ₃ = z − ẑ` (27) per node, signed.
-    pub chi3: &'a [f64],
     /// Standard deviation of each `θ̂_i`, g s⁻¹: the square root of the diagonal of
     /// `P_θ = (I/σ_θ² + ∫₀ᵗ Ψᵀ Cᵀ R₃⁻¹ C Ψ dτ)⁻¹`, the information about `θ` the
     /// measurements carried through the observer's sensitivities `Ψ` (20), with the
@@ -52,6 +51,24 @@ pub struct StepRecord<'a> {
     pub theta_variance_factor: &'a [f64],
     /// Position `ξ_i(t)` of each source, m.
     pub sources: &'a [[f64; 2]],
+    /// The truth and the errors against it; `None` in `live`.
+    pub truth: Option<StepTruth<'a>>,
+}
+
+/// What only a simulation knows at one record: the truth, and the errors against it.
+#[derive(Clone, Debug)]
+pub struct StepTruth<'a> {
+    pub theta: &'a [f64],
+    /// `‖θ − θ̂‖₂`.
+    pub theta_error: f64,
+    /// `‖c − ĉ‖₂`.
+    pub concentration_error: f64,
+    /// `‖χ₃‖₂ = ‖z − ẑ‖₂`.
+    pub chi3_error: f64,
+    /// The true concentration `c` on the grid (natural ordering).
+    pub concentration: &'a [f64],
+    /// `χ₃ = z − ẑ` (27) per node, signed.
+    pub chi3: &'a [f64],
 }
 
 /// `|χ₃|` over the grid at one time, with the sensor paths so far (Figs 4–6).

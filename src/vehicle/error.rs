@@ -3,6 +3,8 @@
 //! Numerical or input problems are reported, never panicked on (STYLE §9); a programmer
 //! error such as a shape mismatch inside this module is an assertion.
 
+use crate::field_error::FieldError;
+
 /// Everything that can go wrong while building UAV parameters or references.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VehicleError {
@@ -49,6 +51,17 @@ pub enum VehicleError {
         /// Dimension of the dense system.
         size: usize,
     },
+}
+
+/// A settings check's [`FieldError`] (from [`super::UavParams::validate`]) as the
+/// vehicle layer's own error, for code that builds vehicles.
+impl From<FieldError> for VehicleError {
+    fn from(e: FieldError) -> Self {
+        VehicleError::InvalidParam {
+            field: e.path,
+            reason: e.reason,
+        }
+    }
 }
 
 /// Error unless every entry of `v` is finite.

@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::error::VehicleError;
+use crate::field_error::FieldError;
 
 /// Mass per axis (kg), Table I `M_i = 30 I`.
 pub const TABLE_I_MASS: f64 = 30.0;
@@ -102,8 +102,8 @@ impl UavParams {
     /// finite and `> 0` (Section III-A); damping finite and `≥ 0`; limits finite and
     /// `> 0` when given. Then the controller must be stable by the Lyapunov function of
     /// (46), see [`Self::check_lyapunov`].
-    pub fn validate(&self) -> Result<(), VehicleError> {
-        let positive = |name: &str, v: &[f64; 2], allow_zero: bool| -> Result<(), VehicleError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let positive = |name: &str, v: &[f64; 2], allow_zero: bool| -> Result<(), FieldError> {
             for (i, &x) in v.iter().enumerate() {
                 let bad = !x.is_finite() || x < 0.0 || (!allow_zero && x == 0.0);
                 if bad {
@@ -156,7 +156,7 @@ impl UavParams {
     /// `P₁ ≻ 0 ⟺ K_pro > Λ²M` and `S₁ ≺ 0 ⟺ K_pro > Λ²M (1 + ΛM/(4d))`, which implies
     /// the first. A failure names `lambda[i]`: for given `M` and `K_pro` it is an
     /// upper bound on `Λ`. Table I: `K_pro = 1.3159 > 3.0·10⁻⁵`.
-    pub fn check_lyapunov(&self) -> Result<(), VehicleError> {
+    pub fn check_lyapunov(&self) -> Result<(), FieldError> {
         for i in 0..2 {
             let (m, k, l) = (self.mass[i], self.k_pro[i], self.lambda[i]);
             let d = self.damping[i] + self.k_der[i];
@@ -181,7 +181,7 @@ impl UavParams {
     /// `s² + (Λ + d/M) s + (dΛ + K_pro)/M`, `d = D + K_der`. Above the bound the UAV
     /// states grow by `|R|` every step until they overflow. The error names the gain
     /// that contributes most to the fastest mode. Call after [`Self::validate`].
-    pub fn check_rk4_step(&self, dt: f64) -> Result<(), VehicleError> {
+    pub fn check_rk4_step(&self, dt: f64) -> Result<(), FieldError> {
         for i in 0..2 {
             let (m, l) = (self.mass[i], self.lambda[i]);
             let d = self.damping[i] + self.k_der[i];
@@ -218,8 +218,8 @@ impl UavParams {
     }
 }
 
-fn invalid(field: String, reason: String) -> VehicleError {
-    VehicleError::InvalidParam { field, reason }
+fn invalid(field: String, reason: String) -> FieldError {
+    FieldError::new(field, reason)
 }
 
 /// `max |R(z)|` over the roots `z` of `z² + b z + c` (`b, c ≥ 0`), `R` the RK4
@@ -286,7 +286,7 @@ mod tests {
     #[test]
     fn an_unstable_step_names_the_dominant_gain() {
         let field = |p: UavParams| match p.check_rk4_step(0.1) {
-            Err(VehicleError::InvalidParam { field, .. }) => field,
+            Err(e) => e.path,
             other => panic!("{other:?}"),
         };
         let d = UavParams::default;

@@ -33,13 +33,17 @@ impl Observe for Finite {
         self.records += 1;
         let t = r.t;
         self.check("t", t, [r.t]);
+        let Some(truth) = &r.truth else {
+            self.bad = Some(format!("a record without truth at t = {t}"));
+            return;
+        };
         self.check(
             "errors",
             t,
             [
-                r.theta_error,
-                r.concentration_error,
-                r.chi3_error,
+                truth.theta_error,
+                truth.concentration_error,
+                truth.chi3_error,
                 r.plan_seconds,
             ],
         );
@@ -47,13 +51,17 @@ impl Observe for Finite {
             ("theta_hat", r.theta_hat),
             ("estimate", r.estimate),
             ("variance", r.variance),
-            ("concentration", r.concentration),
-            ("chi3", r.chi3),
+            ("concentration", truth.concentration),
+            ("chi3", truth.chi3),
             ("theta_std", r.theta_std),
         ] {
             self.check(what, t, v.iter().copied());
         }
-        self.check("positions", t, flat(r.positions));
+        if r.positions.iter().any(Option::is_none) {
+            self.bad = Some(format!("a UAV without a position at t = {t}"));
+        }
+        let positions: Vec<[f64; 2]> = r.positions.iter().flatten().copied().collect();
+        self.check("positions", t, flat(&positions));
         self.check("references", t, flat(r.references));
         self.check("sources", t, flat(r.sources));
     }

@@ -39,27 +39,29 @@ use super::approximator::{
 };
 use super::gramian::{area_rows, past_weights, quadrature};
 use super::map::{CostMap, CostMapError};
-use super::settings::{CostMapSettings, FilterForm};
+use super::measure::{CostMeasure, FilterForm};
+use super::settings::CostMapSettings;
 use crate::estimation::covariance::{self, CovarianceChoice, DenseCovariance};
 use crate::estimation::Covariance;
 use crate::estimation::DEFAULT_LOCALIZATION_RADIUS;
 use crate::process::rk4_psi;
 
-/// The cost map of `settings.measure` by the filter engine.
+/// The cost map of the measure `rule` by the filter engine.
 pub(crate) fn cost_map(
     settings: &CostMapSettings,
     input: &CostMapInput<'_>,
+    rule: &dyn CostMeasure,
 ) -> Result<CostMapOutput, CostMapError> {
     let model = input.model;
     let grid = model.grid;
     settings
         .validate(&grid)
-        .map_err(|(k, r)| CostMapError::Input(format!("costmap.{k}: {r}")))?;
-    let measure = settings.measure;
-    let Some(form) = measure.filter_form() else {
+        .map_err(|e| CostMapError::Input(e.within("costmap").to_string()))?;
+    let Some(form) = rule.about().filter_form else {
         return Err(CostMapError::Input(format!(
-            "costmap.measure = {measure:?} needs the Gramian engine (costmap.engine = \"gramian\"); \
-             the filter engine computes theta_trace_log_det, theta_posterior_trace, log_det and sensitivity"
+            "costmap.measure = \"{}\" needs the Gramian engine (costmap.engine = \"gramian\"); \
+             the filter engine computes theta_trace_log_det, theta_posterior_trace, log_det and sensitivity",
+            rule.about().name
         )));
     };
     let t = input.t;

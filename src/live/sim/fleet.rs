@@ -237,7 +237,7 @@ impl FlySim {
         let boot = boot_offsets(opts, n_uavs, t_stop)?;
         let start_unix_s = match s.geo.as_ref().and_then(|g| g.epoch()) {
             Some(Ok(e)) => Some(e.unix_seconds),
-            Some(Err(e)) => return Err(format!("geo.{}: {}", e.key, e.reason)),
+            Some(Err(e)) => return Err(e.to_string()),
             None => None,
         };
         Ok(Self {

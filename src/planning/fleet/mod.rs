@@ -35,7 +35,7 @@ mod windows;
 
 use std::time::{Duration, Instant};
 
-use self::dual::{ascend, ascend_from, keep_best};
+use self::dual::{ascend, ascend_from, keep_best, Dual};
 use self::paths::{Path, PathDp};
 use self::problem::{Fleet, Mask};
 use self::search::{branch_and_bound, Budget};
@@ -79,6 +79,26 @@ impl FleetPlanner {
     fn tol(&self) -> impl Fn(f64) -> f64 {
         let rel = self.settings.mip_rel_gap;
         move |ub: f64| (rel * ub.abs()).max(1e-9)
+    }
+
+    /// The request's hint as paths, when it is a legal plan.
+    fn hint_paths(&self, req: &PlanRequest, fleet: &Fleet) -> Option<Vec<Path>> {
+        let h = req.hint.as_ref()?;
+        check_plan(req, &self.settings, h).ok()?;
+        let paths = h
+            .iter()
+            .map(|p| {
+                let areas: Vec<u32> = p
+                    .iter()
+                    .map(|&(m, nn)| ((nn - 1) * fleet.nx + (m - 1)) as u32)
+                    .collect();
+                Path {
+                    cost: fleet.path_cost(&areas),
+                    areas,
+                }
+            })
+            .collect();
+        Some(paths)
     }
 
     fn solve(&self, req: &PlanRequest, t0: Instant) -> PlanOutcome {
@@ -127,25 +147,7 @@ impl FleetPlanner {
                 .collect()
         };
         // Incumbents: the hint when it is a legal plan, prioritised planning.
-        let mut best: Option<Vec<Path>> = None;
-        if let Some(h) = &req.hint {
-            if check_plan(req, &self.settings, h).is_ok() {
-                let paths = h
-                    .iter()
-                    .map(|p| {
-                        let areas: Vec<u32> = p
-                            .iter()
-                            .map(|&(m, nn)| ((nn - 1) * fleet.nx + (m - 1)) as u32)
-                            .collect();
-                        Path {
-                            cost: fleet.path_cost(&areas),
-                            areas,
-                        }
-                    })
-                    .collect();
-                best = Some(paths);
-            }
-        }
+        let mut best = self.hint_paths(req, &fleet);
         let order: Vec<usize> = (0..n).collect();
         keep_best(
             &mut best,
@@ -153,72 +155,7 @@ impl FleetPlanner {
         );
         let tol = self.tol();
         let deadline = t0 + Duration::from_secs_f64(self.settings.time_limit_s);
-        let mut dual = ascend(
-            &fleet,
-            &mut masks,
-            &mut dps,
-            &mut best,
-            ROOT_FIRST_ITERATIONS,
-            deadline,
-            &tol,
-        );
-        let mut iterations = dual.iterations;
-        let gap_open = |best: &Option<Vec<Path>>, lb: f64| {
-            best.as_deref()
-                .map(|b| b.iter().map(|p| p.cost).sum::<f64>())
-                .is_none_or(|ub| ub - lb > tol(ub))
-        };
-        // Polish the plan on the priced costs; with the better plan as the Polyak
-        // target, continue the ascent from λ* (a sharper bound), and polish again. The
-        // first continuation completes the ROOT_ITERATIONS steps the search's bounds
-        // want; later ones run only while polishing still improves the plan.
-        let total_of = |b: &Option<Vec<Path>>| {
-            b.as_deref()
-                .map_or(f64::INFINITY, |b| b.iter().map(|p| p.cost).sum::<f64>())
-        };
-        for round in 0..ROOT_ROUNDS {
-            if !gap_open(&best, dual.bound) {
-                break;
-            }
-            let before = total_of(&best);
-            let lb = dual.bound;
-            let closed = |ub: f64| ub - lb <= tol(ub);
-            heuristic::polish(
-                &fleet,
-                &dual.priced,
-                &mut masks,
-                &mut dps,
-                &mut best,
-                deadline,
-                &closed,
-            );
-            let improved = total_of(&best) < before - tol(before);
-            if !gap_open(&best, dual.bound)
-                || Instant::now() >= deadline
-                || (round > 0 && !improved)
-            {
-                break;
-            }
-            let steps = if round == 0 {
-                ROOT_ITERATIONS - ROOT_FIRST_ITERATIONS
-            } else {
-                ROOT_ITERATIONS
-            };
-            let more = ascend_from(
-                &fleet,
-                &mut masks,
-                &mut dps,
-                &mut best,
-                (dual.lambda.clone(), dual.mu),
-                steps,
-                deadline,
-                &tol,
-            );
-            iterations += more.iterations;
-            if more.bound > dual.bound {
-                dual = more;
-            }
-        }
+        let (dual, iterations) = root(&fleet, &mut masks, &mut dps, &mut best, deadline, &tol);
         stats.root_bound = Some(dual.bound);
         stats.iterations = iterations;
         let ub = best
@@ -277,13 +214,80 @@ impl FleetPlanner {
     }
 }
 
+/// The root of the search: the dual ascent, then rounds of (polish the plan on the
+/// priced costs; with the better plan as the Polyak target, continue the ascent from
+/// `λ*` for a sharper bound). The first continuation completes the `ROOT_ITERATIONS`
+/// steps the search's bounds want; later ones run only while polishing still improves
+/// the plan. Returns the best dual and the ascent's iterations.
+fn root(
+    fleet: &Fleet,
+    masks: &mut [Mask],
+    dps: &mut [PathDp],
+    best: &mut Option<Vec<Path>>,
+    deadline: Instant,
+    tol: &dyn Fn(f64) -> f64,
+) -> (Dual, usize) {
+    let mut dual = ascend(
+        fleet,
+        masks,
+        dps,
+        best,
+        ROOT_FIRST_ITERATIONS,
+        deadline,
+        tol,
+    );
+    let mut iterations = dual.iterations;
+    let gap_open = |best: &Option<Vec<Path>>, lb: f64| {
+        best.as_deref()
+            .map(|b| b.iter().map(|p| p.cost).sum::<f64>())
+            .is_none_or(|ub| ub - lb > tol(ub))
+    };
+    let total_of = |b: &Option<Vec<Path>>| {
+        b.as_deref()
+            .map_or(f64::INFINITY, |b| b.iter().map(|p| p.cost).sum::<f64>())
+    };
+    for round in 0..ROOT_ROUNDS {
+        if !gap_open(best, dual.bound) {
+            break;
+        }
+        let before = total_of(best);
+        let lb = dual.bound;
+        let closed = |ub: f64| ub - lb <= tol(ub);
+        heuristic::polish(fleet, &dual.priced, masks, dps, best, deadline, &closed);
+        let improved = total_of(best) < before - tol(before);
+        if !gap_open(best, dual.bound) || Instant::now() >= deadline || (round > 0 && !improved) {
+            break;
+        }
+        let steps = if round == 0 {
+            ROOT_ITERATIONS - ROOT_FIRST_ITERATIONS
+        } else {
+            ROOT_ITERATIONS
+        };
+        let more = ascend_from(
+            fleet,
+            masks,
+            dps,
+            best,
+            (dual.lambda.clone(), dual.mu),
+            steps,
+            deadline,
+            tol,
+        );
+        iterations += more.iterations;
+        if more.bound > dual.bound {
+            dual = more;
+        }
+    }
+    (dual, iterations)
+}
+
 impl Planner for FleetPlanner {
     fn plan(&mut self, req: &PlanRequest) -> PlanOutcome {
         let t0 = Instant::now();
         let invalid = self
             .settings
             .validate()
-            .map_err(|e| e.to_string())
+            .map_err(|e| e.within("planner").to_string())
             .and_then(|()| req.validate_for(&self.settings).map_err(|e| e.to_string()));
         if let Err(e) = invalid {
             return PlanOutcome::without_plan(PlanStatus::Invalid(e), Backend::Fleet, t0.elapsed());

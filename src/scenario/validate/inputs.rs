@@ -82,10 +82,7 @@ impl Scenario {
             format!("{what} needs a [geo] section with `origin` and `start_time` (the UTC time of t = 0)")
         };
         let g = self.geo.as_ref().ok_or_else(need)?;
-        let epoch = g
-            .epoch()
-            .ok_or_else(need)?
-            .map_err(|e| format!("geo.{}: {}", e.key, e.reason))?;
+        let epoch = g.epoch().ok_or_else(need)?.map_err(|e| e.to_string())?;
         Ok((g.frame(), epoch))
     }
 

@@ -184,12 +184,10 @@ impl Scenario {
         self.check_process(fresh)?;
         self.check_sources(fresh)?;
         if let Some(g) = &self.geo {
-            g.validate()
-                .map_err(|e| FieldError::new(format!("geo.{}", e.key), e.reason))?;
+            g.validate().map_err(|e| e.within("geo"))?;
         }
         if let Some(l) = &self.live {
-            l.validate(self.uavs.len())
-                .map_err(|e| FieldError::new("live", e))?;
+            l.validate(self.uavs.len()).map_err(|e| e.within("live"))?;
             let [lx, ly] = self.grid().extent();
             if l.fence && 2.0 * l.fence_margin_m >= lx.min(ly) {
                 return Err(FieldError::new(

@@ -52,9 +52,7 @@ impl Scenario {
     /// then the bounds that keep `P₃` (34) and the updates of `θ̂` (24) representable,
     /// the step against the run, and `θ̂(0)` against the sources.
     pub(super) fn check_observer(&self) -> Checked {
-        self.observer
-            .validate()
-            .map_err(|e| FieldError::from(e).within("observer"))?;
+        self.observer.validate().map_err(|e| e.within("observer"))?;
         // The settings the observer runs with: `r` and `theta_prior_std` filled in
         // under `kalman` (`super::super::resolve`).
         let o = &match self.resolved_observer("scenario") {

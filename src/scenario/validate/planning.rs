@@ -16,8 +16,7 @@ impl Scenario {
     pub(super) fn check_costmap(&self) -> Checked {
         let c = &self.costmap;
         let grid = self.grid();
-        c.validate(&grid)
-            .map_err(|e| FieldError::from(e).within("costmap"))?;
+        c.validate(&grid).map_err(|e| e.within("costmap"))?;
         let t_end = self.process.t_end;
         if c.dt_plan > t_end {
             return Err(FieldError::new(
@@ -72,8 +71,7 @@ impl Scenario {
 
     pub(super) fn check_planner(&self) -> Checked {
         let p = &self.planner;
-        p.validate()
-            .map_err(|e| FieldError::from(e).within("planner"))?;
+        p.validate().map_err(|e| e.within("planner"))?;
         let (ax, ay) = self.costmap.areas(&self.grid());
         for (j, &(m, n)) in p.no_fly.iter().enumerate() {
             if m > ax || n > ay {

@@ -120,7 +120,7 @@ impl Adaptive {
         let planner =
             RecedingPlanner::from_settings(planner.clone()).map_err(|e| StrategyError::Setup {
                 strategy: name.into(),
-                reason: e.to_string(),
+                reason: e.within("planner").to_string(),
             })?;
         Ok(Self {
             name: name.into(),

@@ -42,6 +42,15 @@ use faer::{Mat, MatRef, Par};
 
 use super::settings::Measure;
 
+mod inverse_sigma_min;
+mod inverse_sigma_min_prior;
+mod log_det;
+mod sensitivity;
+mod theta_block_min_eig;
+mod theta_posterior_trace;
+mod theta_trace_log_det;
+mod trace_inverse;
+
 /// Spectrum summary of one `W̃`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spectrum {
@@ -53,8 +62,137 @@ pub struct Spectrum {
     pub rank: usize,
 }
 
-/// Dense workspaces for one thread: allocated once, reused for every area and step.
-pub(crate) struct MeasureWorkspace {
+/// How the Gramian engine turns one area's `W̃` into `U` for a measure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Evaluation {
+    /// One value per `(area, step)` from [`CostMeasure::value`].
+    Value,
+    /// No Gramian: `U` from the observer's sensitivities `Ψ` (the approximator's
+    /// `sensitivity_values`).
+    Sensitivity,
+    /// Two values per `(area, step)`, `tr (M⁻¹)_θθ` and `−log det M` from one Cholesky
+    /// factor, blended after each map is normalised ([`super::CostMap::blend`]).
+    TraceAndLogDet,
+}
+
+/// What the filter engine (`costmap::filter`) computes for a measure: the leak-rate
+/// posterior trace `tr(Σ_θ)`, the log-determinant, their blend, or the sensitivity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FilterForm {
+    ThetaTrace,
+    LogDet,
+    /// `(1 − β)·Û(tr) + β·Û(log det)` of [`Measure::ThetaTraceLogDet`].
+    Blend,
+    Sensitivity,
+}
+
+/// A measure's properties ([`CostMeasure::about`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct About {
+    /// The name in scenario files and on the command line.
+    pub name: &'static str,
+    /// Whether `U` reads the prior information `Π = blkdiag(P₃(t₀)⁻¹, Σ_θ(t₀)⁻¹)`,
+    /// i.e. measures the predicted posterior `M = W̃ + Π`; the others read `W̃` (or
+    /// `Ψ`) alone.
+    pub needs_prior: bool,
+    /// The filter engine's form, `None` when only the Gramian engine computes it (a
+    /// spectrum or the whole inverse, which the filter never forms).
+    pub filter_form: Option<FilterForm>,
+    /// How the Gramian engine evaluates it.
+    pub evaluation: Evaluation,
+    /// Whether the engine computes the spectrum of every `W̃` for it (passed to
+    /// [`CostMeasure::value`]).
+    pub wants_spectrum: bool,
+}
+
+impl About {
+    /// A measure of `W̃` alone, one value per `(area, step)`, Gramian engine only.
+    pub const fn of_gramian(name: &'static str) -> Self {
+        Self {
+            name,
+            needs_prior: false,
+            filter_form: None,
+            evaluation: Evaluation::Value,
+            wants_spectrum: false,
+        }
+    }
+
+    /// A measure of the predicted posterior `W̃ + Π`.
+    pub const fn of_posterior(name: &'static str) -> Self {
+        Self {
+            needs_prior: true,
+            ..Self::of_gramian(name)
+        }
+    }
+
+    /// The same, with the filter engine's form `f`.
+    pub const fn on_filter(self, f: FilterForm) -> Self {
+        Self {
+            filter_form: Some(f),
+            ..self
+        }
+    }
+}
+
+/// What the Gramian engine hands a measure for one `(area, step)`.
+pub struct Gramian<'a> {
+    /// Dense workspaces of this thread (a measure of its own may ignore them).
+    pub ws: &'a mut MeasureWorkspace,
+    /// `W̃` (`(n + N_θ)²`, lower triangle authoritative, `θ` last).
+    pub w: MatRef<'a, f64>,
+    /// `Π` (lower triangle), empty unless [`About::needs_prior`].
+    pub prior: MatRef<'a, f64>,
+    /// The spectrum of `W̃` when the engine computed it.
+    pub spectrum: Option<Spectrum>,
+}
+
+/// A cost measure: its properties and its value. Each variant of [`Measure`] is one
+/// of these in its own file of this folder, and [`Measure::rule`] is the one match that
+/// names them; a new measure is a new file and an arm of the enum (and of that match,
+/// which the compiler asks for). [`super::cost_map_with`] builds a map with any rule,
+/// including one defined outside the crate.
+pub trait CostMeasure: Sync {
+    fn about(&self) -> About;
+    /// `U` for one `(area, step)`, for [`Evaluation::Value`]. `Err` is a numerical
+    /// failure, described.
+    fn value(&self, _g: Gramian<'_>) -> Result<f64, String> {
+        Err(format!(
+            "{} is not evaluated as one value per W̃ ({:?})",
+            self.about().name,
+            self.about().evaluation
+        ))
+    }
+}
+
+impl Measure {
+    /// The measure's rule: its properties and its value.
+    pub fn rule(self) -> &'static dyn CostMeasure {
+        match self {
+            Measure::InverseSigmaMin => &inverse_sigma_min::InverseSigmaMin,
+            Measure::InverseSigmaMinPrior => &inverse_sigma_min_prior::InverseSigmaMinPrior,
+            Measure::LogDet => &log_det::LogDet,
+            Measure::TraceInverse => &trace_inverse::TraceInverse,
+            Measure::ThetaBlockMinEig => &theta_block_min_eig::ThetaBlockMinEig,
+            Measure::ThetaPosteriorTrace => &theta_posterior_trace::ThetaPosteriorTrace,
+            Measure::Sensitivity => &sensitivity::Sensitivity,
+            Measure::ThetaTraceLogDet => &theta_trace_log_det::ThetaTraceLogDet,
+        }
+    }
+
+    /// [`About::needs_prior`] of its rule.
+    pub fn needs_prior(self) -> bool {
+        self.rule().about().needs_prior
+    }
+
+    /// [`About::filter_form`] of its rule.
+    pub fn filter_form(self) -> Option<FilterForm> {
+        self.rule().about().filter_form
+    }
+}
+
+/// Dense workspaces for one thread: allocated once, reused for every area and step
+/// (opaque outside the crate; a [`CostMeasure`] of its own may ignore it).
+pub struct MeasureWorkspace {
     m: Mat<f64>,
     inv: Mat<f64>,
     /// `L_θθ⁻¹`.
@@ -83,6 +221,11 @@ impl MeasureWorkspace {
             buf: MemBuffer::new(req),
             n_theta,
         }
+    }
+
+    /// `N_θ`, the size of `W̃`'s trailing leak-rate block.
+    pub fn n_theta(&self) -> usize {
+        self.n_theta
     }
 
     /// Spectrum summary of the symmetric `w`.
@@ -139,56 +282,51 @@ impl MeasureWorkspace {
         Ok((s, log_det))
     }
 
-    /// `U` for every measure except `Sensitivity` (which needs no Gramian) and the blend
-    /// (two values, from [`Self::theta_trace_and_log_det`]). `Err` is a numerical
-    /// failure, described.
+    /// `U` of a measure evaluated as one value ([`Evaluation::Value`]) from `w` and
+    /// `prior`. `Err` is a numerical failure, described.
     pub fn value(
         &mut self,
         measure: Measure,
         w: MatRef<'_, f64>,
         prior: MatRef<'_, f64>,
     ) -> Result<f64, String> {
-        let dim = w.nrows();
-        let p = self.n_theta;
-        match measure {
-            Measure::InverseSigmaMin => Ok(1.0 / self.spectrum(w)?.sigma_min),
-            Measure::InverseSigmaMinPrior => {
-                self.load(w, prior);
-                eigenvalues(&mut self.buf, &mut self.eig, self.m.as_ref())?;
-                let lmin = self.eig.column_vector()[0];
-                if lmin > 0.0 {
-                    Ok(1.0 / lmin)
-                } else {
-                    Err(format!("λ_min(W̃ + Π) = {lmin:e} is not positive"))
-                }
-            }
-            Measure::LogDet => Ok(self.theta_trace_and_log_det(w, prior)?.1),
-            Measure::TraceInverse => {
-                self.load(w, prior);
-                self.cholesky()?;
-                invert_lower_triangular(self.inv.as_mut(), self.m.as_ref(), Par::Seq);
-                let mut s = 0.0;
-                for j in 0..dim {
-                    for i in j..dim {
-                        s += self.inv[(i, j)] * self.inv[(i, j)];
-                    }
-                }
-                Ok(s)
-            }
-            Measure::ThetaBlockMinEig => {
-                let g = w.submatrix(dim - p, dim - p, p, p);
-                Ok(-min_eig_small(g)?)
-            }
-            Measure::ThetaPosteriorTrace => Ok(self.theta_trace_and_log_det(w, prior)?.0),
-            Measure::ThetaTraceLogDet => {
-                unreachable!("the blend gives two values; call theta_trace_and_log_det")
-            }
-            Measure::Sensitivity => {
-                unreachable!(
-                    "the sensitivity measure needs no Gramian; the approximator computes it"
-                )
+        let g = Gramian {
+            ws: self,
+            w,
+            prior,
+            spectrum: None,
+        };
+        measure.rule().value(g)
+    }
+
+    /// `tr M⁻¹ = ‖L⁻¹‖²_F` for `M = w + prior = L Lᵀ`.
+    pub(crate) fn trace_of_inverse(
+        &mut self,
+        w: MatRef<'_, f64>,
+        prior: MatRef<'_, f64>,
+    ) -> Result<f64, String> {
+        self.load(w, prior);
+        self.cholesky()?;
+        let dim = self.m.nrows();
+        invert_lower_triangular(self.inv.as_mut(), self.m.as_ref(), Par::Seq);
+        let mut s = 0.0;
+        for j in 0..dim {
+            for i in j..dim {
+                s += self.inv[(i, j)] * self.inv[(i, j)];
             }
         }
+        Ok(s)
+    }
+
+    /// The smallest eigenvalue of `w + prior` (no allocation: read off the workspace).
+    pub(crate) fn min_eigenvalue_of_sum(
+        &mut self,
+        w: MatRef<'_, f64>,
+        prior: MatRef<'_, f64>,
+    ) -> Result<f64, String> {
+        self.load(w, prior);
+        eigenvalues(&mut self.buf, &mut self.eig, self.m.as_ref())?;
+        Ok(self.eig.column_vector()[0])
     }
 }
 
@@ -217,7 +355,7 @@ pub(crate) fn summarise(eigs: impl Iterator<Item = f64> + Clone) -> Spectrum {
 }
 
 /// Smallest eigenvalue of a small symmetric block (`N_θ` is 1 or 2 in practice).
-fn min_eig_small(g: MatRef<'_, f64>) -> Result<f64, String> {
+pub(crate) fn min_eig_small(g: MatRef<'_, f64>) -> Result<f64, String> {
     match g.nrows() {
         0 => Ok(0.0),
         1 => Ok(g[(0, 0)]),
