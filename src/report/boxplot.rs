@@ -6,11 +6,10 @@
 //! `Quartiles`). Non-finite values are left out.
 use std::path::Path;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP, TICK_SIZE, TITLE_SIZE};
-use super::figure::{self, Figure};
+use super::figure::{self, Canvas, Drawn, Figure};
 use super::layout::{self, line_height, text_width, Align, Label, Layout, Rect, Role};
 
 /// What to draw.
@@ -181,19 +180,11 @@ impl BoxPlot {
 }
 
 impl Figure for BoxPlot {
-    fn size(&self) -> (u32, u32) {
-        (WIDTH, self.height())
-    }
-
     fn layout(&self) -> Layout {
         self.geometry().layout
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        layout: &Layout,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    fn draw<DB: DrawingBackend>(&self, root: &Canvas<DB>, layout: &Layout) -> Drawn<DB> {
         let g = self.geometry();
         let plot = layout.plots.first().copied().unwrap_or_default();
         axis::draw_grid(root, plot, &[&g.x])?;

@@ -17,18 +17,22 @@ use super::layout::Layout;
 
 /// A figure of this crate.
 pub trait Figure {
-    /// Canvas size, px.
-    fn size(&self) -> (u32, u32);
-
-    /// Where everything goes (no drawing).
+    /// Where everything goes (no drawing); its `width` × `height` is the canvas, px.
     fn layout(&self) -> Layout;
 
     /// Draw on `root` (the whole canvas, already white) what [`Figure::layout`] says.
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        layout: &Layout,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+    fn draw<DB: DrawingBackend>(&self, root: &Canvas<DB>, layout: &Layout) -> Drawn<DB>;
+}
+
+/// The whole canvas a [`Figure`] draws on.
+pub type Canvas<DB> = DrawingArea<DB, Shift>;
+
+/// What drawing on a [`Canvas`] returns.
+pub type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// The canvas size of `layout`, px.
+fn size(layout: &Layout) -> (u32, u32) {
+    (layout.width, layout.height)
 }
 
 /// A figure's copy kept by [`keep_copies`].
@@ -74,7 +78,7 @@ pub fn to_svg(fig: &impl Figure) -> Result<String, String> {
     paint(
         fig,
         &layout,
-        SVGBackend::with_string(&mut text, fig.size()).into_drawing_area(),
+        SVGBackend::with_string(&mut text, size(&layout)).into_drawing_area(),
     )?;
     Ok(text)
 }
@@ -84,7 +88,7 @@ pub fn to_png(fig: &impl Figure) -> Result<Vec<u8>, String> {
     use image::ImageEncoder;
     super::register_fonts();
     let layout = fig.layout();
-    let (w, h) = fig.size();
+    let (w, h) = size(&layout);
     let mut rgb = vec![0u8; 3 * w as usize * h as usize];
     paint(
         fig,
@@ -101,9 +105,9 @@ pub fn to_png(fig: &impl Figure) -> Result<Vec<u8>, String> {
 /// Write `fig` to `path` (`.svg`: SVG, else PNG), atomically.
 pub fn render(fig: &impl Figure, path: &Path) -> Result<(), String> {
     let svg = path.extension().and_then(|e| e.to_str()) == Some("svg");
-    let size = fig.size();
+    let layout = fig.layout();
+    let size = size(&layout);
     render_atomic(path, |tmp| -> Result<(), String> {
-        let layout = fig.layout();
         if svg {
             paint(fig, &layout, SVGBackend::new(tmp, size).into_drawing_area())
         } else {
@@ -117,7 +121,7 @@ pub fn render(fig: &impl Figure, path: &Path) -> Result<(), String> {
     if KEEP.load(Ordering::Relaxed) {
         let copy = KeptFigure {
             path: path.to_path_buf(),
-            layout: fig.layout(),
+            layout,
             svg: to_svg(fig)?,
         };
         KEPT.lock().unwrap_or_else(|e| e.into_inner()).push(copy);

@@ -7,12 +7,11 @@
 //! with its tick labels right of the bar and its title right of those.
 use std::path::Path;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP, TICK_SIZE, TITLE_SIZE};
 use super::colourbar::{self, Bar, ColourScale};
-use super::figure::{self, Figure};
+use super::figure::{self, Canvas, Drawn, Figure};
 use super::layout::{self, legend_rows, line_height, Align, Label, Layout, Legend, Rect, Role};
 use super::lines::upward_title;
 use crate::grid::Grid;
@@ -247,19 +246,11 @@ impl FieldPlot<'_> {
 }
 
 impl Figure for FieldPlot<'_> {
-    fn size(&self) -> (u32, u32) {
-        self.size
-    }
-
     fn layout(&self) -> Layout {
         self.geometry().layout
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        layout: &Layout,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    fn draw<DB: DrawingBackend>(&self, root: &Canvas<DB>, layout: &Layout) -> Drawn<DB> {
         let g = self.geometry();
         let plot = layout.plots.first().copied().unwrap_or(g.bar.rect);
         let clampx = |p: i32| p.clamp(plot.x0, plot.x1 - 1);

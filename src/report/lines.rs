@@ -7,11 +7,10 @@
 //! Ticks follow [`super::ticks`]; the right margin grows until the last x label fits.
 use std::path::Path;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP, TICK_SIZE, TITLE_SIZE};
-use super::figure::{self, Figure};
+use super::figure::{self, Canvas, Drawn, Figure};
 use super::layout::{self, legend_rows, line_height, Align, Label, Layout, Legend, Rect, Role};
 use super::ticks;
 
@@ -260,19 +259,11 @@ pub fn upward_title(text: &str, x0: i32, plot: Rect) -> Label {
 }
 
 impl Figure for LineChart<'_> {
-    fn size(&self) -> (u32, u32) {
-        (WIDTH, self.height())
-    }
-
     fn layout(&self) -> Layout {
         self.geometry().layout
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        layout: &Layout,
-    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    fn draw<DB: DrawingBackend>(&self, root: &Canvas<DB>, layout: &Layout) -> Drawn<DB> {
         let g = self.geometry();
         for (pg, panel) in g.panels.iter().zip(&self.panels) {
             axis::draw_grid(root, pg.plot, &[&pg.x, &pg.y])?;
