@@ -9,7 +9,10 @@
 # `cost_seconds` of the CSV files, the keys `wall_seconds` and `plan_seconds_*` of
 # summary.json, and timing.csv. Those are compared with the wall-clock values blanked.
 # Prints each file that differs and exits 1 if any does.
-# Usage: scripts/same-output.sh OLD_BINARY NEW_BINARY [WORK_DIR]
+# With SAME_OUTPUT_ADDED=1, a column of a CSV file or a key of a JSON file that only the
+# new build writes is listed, not counted as a difference: the rest of the file (the
+# old build's columns, in its order, and its keys) must still be identical.
+# Usage: [SAME_OUTPUT_ADDED=1] scripts/same-output.sh OLD_BINARY NEW_BINARY [WORK_DIR]
 set -euo pipefail
 old=$(realpath "$1")
 new=$(realpath "$2")
@@ -38,23 +41,49 @@ for side in old new; do
     --out "$work/$side/sweep" > "$work/$side/sweep.txt"
 done
 
-python3 - "$work/old" "$work/new" <<'EOF'
+python3 - "$work/old" "$work/new" "${SAME_OUTPUT_ADDED:-0}" <<'EOF'
 import csv, io, json, pathlib, sys
-old, new = map(pathlib.Path, sys.argv[1:])
+old, new = map(pathlib.Path, sys.argv[1:3])
+allow_added = sys.argv[3] == "1"
 WALL_COLS = {"plan_seconds", "cost_seconds", "wall_seconds", "plan_seconds_mean", "plan_seconds_max"}
-def masked(p):
+added = {}
+def masked(p, like=None):
+    """The file without wall-clock figures; with `like` (the old build's file) and
+    SAME_OUTPUT_ADDED=1, also without what only this one writes, in the old order."""
     b = p.read_bytes()
     if p.suffix == ".csv":
         rows = list(csv.reader(io.StringIO(b.decode())))
         if rows:
-            keep = [i for i, h in enumerate(rows[0]) if h not in WALL_COLS]
+            header = rows[0]
+            if like is not None and allow_added:
+                ref = next(csv.reader(io.StringIO(like.read_bytes().decode())), [])
+                extra = [h for h in header if h not in ref]
+                if extra:
+                    added[str(p.relative_to(new))] = extra
+                order = [header.index(h) for h in ref if h in header]
+            else:
+                order = range(len(header))
+            keep = [i for i in order if header[i] not in WALL_COLS]
             b = "\n".join(",".join(r[i] for i in keep if i < len(r)) for r in rows).encode()
-    elif p.name == "summary.json":
-        def strip(v):
+    elif p.suffix == ".json":
+        ref = json.loads(like.read_bytes()) if like is not None and allow_added else None
+        def strip(v, r, path):
             if isinstance(v, dict):
-                return {k: strip(x) for k, x in v.items() if k not in WALL_COLS}
-            return [strip(x) for x in v] if isinstance(v, list) else v
-        b = json.dumps(strip(json.loads(b)), sort_keys=True).encode()
+                if isinstance(r, dict):
+                    extra = [k for k in v if k not in r]
+                    if extra:
+                        added.setdefault(str(p.relative_to(new)), []).extend(path + k for k in extra)
+                    return {k: strip(x, r[k], path + k + ".") for k, x in v.items()
+                            if k in r and k not in WALL_COLS}
+                return {k: strip(x, None, path) for k, x in v.items() if k not in WALL_COLS}
+            if isinstance(v, list):
+                rs = r if isinstance(r, list) and len(r) == len(v) else [None] * len(v)
+                return [strip(x, y, path) for x, y in zip(v, rs)]
+            return v
+        try:
+            b = json.dumps(strip(json.loads(b), ref, ""), sort_keys=True).encode()
+        except ValueError:
+            pass
     return b
 files = sorted(p.relative_to(old) for p in old.rglob("*") if p.is_file() and p.suffix != ".txt")
 bad, exact = [], 0
@@ -64,7 +93,7 @@ for f in files:
         bad.append(f"{f}: missing from the new build's outputs")
     elif (old / f).read_bytes() == q.read_bytes():
         exact += 1
-    elif masked(old / f) != masked(q):
+    elif masked(old / f, old / f) != masked(q, old / f):
         bad.append(f"{f}: differs")
 extra = sorted(p.relative_to(new) for p in new.rglob("*") if p.is_file() and p.suffix != ".txt"
                and not (old / p.relative_to(new)).exists())
@@ -73,5 +102,8 @@ print(f"{len(files)} files: {exact} byte-identical, {len(files) - exact - len(ba
       f"apart from wall-clock figures, {len(bad)} different")
 for b in bad:
     print("  " + b)
+for f, cols in sorted(added.items()):
+    shown = ", ".join(sorted(set(cols))[:12]) + (" …" if len(set(cols)) > 12 else "")
+    print(f"  {f}: only the new build writes {shown}")
 sys.exit(1 if bad else 0)
 EOF

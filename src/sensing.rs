@@ -1,30 +1,63 @@
 //! The measurement model (7)–(9): `y = C(q) c`, `C = col[C_1(q_1), …, C_N(q_N)]`.
 //!
-//! `SensorModel::FourRow` (default, `PAPER-SCENARIO.md` §4): `C_i` has four rows, one per
-//! corner `(v, w), (v+1, w), (v, w+1), (v+1, w+1)` of the cell that holds `q_i`, each
-//! with that corner's weight (43) in the corner's column, exactly as (9). A corner that
-//! is a boundary node gives a zero row. `SensorModel::Point`: one row, the sum of the
-//! four, i.e. the bilinear interpolation of `c` at `q_i`. A UAV outside the domain, or
-//! one whose sample is dropped, contributes all-zero rows: the dimension of `y` never
-//! changes, and a zero row carries no information into the observer.
+//! A [`Footprint`] says what one sample of one UAV reads:
+//! - `FourRow` (default, `PAPER-SCENARIO.md` §4): `C_i` has four rows, one per corner
+//!   `(v, w), (v+1, w), (v, w+1), (v+1, w+1)` of the cell that holds `q_i`, each with
+//!   that corner's weight (43) in the corner's column, exactly as (9). A corner that is
+//!   a boundary node gives a zero row.
+//! - `Point`: one row, the sum of the four, i.e. the bilinear interpolation of `c` at
+//!   `q_i`.
+//! - `Swath { width_m, samples }`: a cross-track line scanner (the IR/UV scanners of
+//!   response aircraft and UAVs). `samples` readings at `q_i + s_j n_i`, with `n_i` the
+//!   unit normal to the UAV's velocity `ṙ_i` (to its left) and
+//!   `s_j = width_m (j/(samples − 1) − ½)`, `j = 0 … samples − 1`: each is a `Point`
+//!   reading, so `C_i` stays linear in `c` as (9), with a row per reading. A UAV at
+//!   rest (`|ṙ_i| < 10⁻⁹` m s⁻¹) or one whose velocity is not given reads across `+x`
+//!   (its normal is `+y`).
+//!
+//! A UAV outside the domain, or one whose sample is dropped, contributes all-zero rows
+//! (a swath reading outside the domain does too): the dimension of `y` never changes,
+//! and a zero row carries no information into the observer.
 use crate::grid::Grid;
 
+/// `sensing.model`: the name of a [`Footprint`] in a scenario (a swath's geometry is in
+/// `sensing.swath_m` and `sensing.swath_samples`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SensorModel {
     #[default]
     FourRow,
     Point,
+    Swath,
 }
 
-impl SensorModel {
+/// What one sample of one UAV reads (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Footprint {
+    #[default]
+    FourRow,
+    Point,
+    /// A cross-track line of `samples ≥ 2` point readings `width_m` (m) wide.
+    Swath {
+        width_m: f64,
+        samples: usize,
+    },
+}
+
+impl Footprint {
+    /// Rows of `C_i`: the dimension of one UAV's part of `y`.
     pub fn rows_per_sensor(self) -> usize {
         match self {
-            SensorModel::FourRow => 4,
-            SensorModel::Point => 1,
+            Footprint::FourRow => 4,
+            Footprint::Point => 1,
+            Footprint::Swath { samples, .. } => samples,
         }
     }
 }
+
+/// Below this speed (m s⁻¹) a UAV has no heading of its own; a swath then reads across
+/// `+x`.
+const AT_REST: f64 = 1e-9;
 
 /// One row of `C`: at most four `(state index, weight)` entries.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -47,6 +80,13 @@ impl SensorRow {
         }
     }
 
+    /// Every weight times `a`.
+    pub fn scale(&mut self, a: f64) {
+        for e in &mut self.entries[..self.len] {
+            e.1 *= a;
+        }
+    }
+
     /// `C_row · c`.
     pub fn dot(&self, c: &[f64]) -> f64 {
         self.iter().map(|(j, w)| w * c[j]).sum()
@@ -61,13 +101,30 @@ pub struct MeasurementMatrix {
 }
 
 impl MeasurementMatrix {
-    /// `C(q)` for sensors at `q` (m); `active[i] = false` (a dropped sample) gives zero
-    /// rows for sensor `i`.
-    pub fn new(grid: &Grid, model: SensorModel, q: &[[f64; 2]], active: Option<&[bool]>) -> Self {
-        let mut rows = Vec::with_capacity(q.len() * model.rows_per_sensor());
+    /// `C(q)` for sensors at `q` (m) whose velocity is not known (a swath reads across
+    /// `+x`); `active[i] = false` (a dropped sample) gives zero rows for sensor `i`.
+    pub fn new(grid: &Grid, fp: Footprint, q: &[[f64; 2]], active: Option<&[bool]>) -> Self {
+        Self::moving(grid, fp, q, None, active)
+    }
+
+    /// `C(q)` for sensors at `q` (m) flying at `v` (m s⁻¹, one per sensor): a swath
+    /// reads across each UAV's own track.
+    #[track_caller]
+    pub fn moving(
+        grid: &Grid,
+        fp: Footprint,
+        q: &[[f64; 2]],
+        v: Option<&[[f64; 2]]>,
+        active: Option<&[bool]>,
+    ) -> Self {
+        if let Some(v) = v {
+            assert_eq!(v.len(), q.len(), "one velocity per sensor");
+        }
+        let mut rows = Vec::with_capacity(q.len() * fp.rows_per_sensor());
         for (i, &qi) in q.iter().enumerate() {
             let on = active.map_or(true, |a| a[i]);
-            rows.extend(sensor_rows(grid, model, if on { Some(qi) } else { None }));
+            let vi = v.map_or([0.0; 2], |v| v[i]);
+            rows.extend(moving_rows(grid, fp, on.then_some(qi), vi));
         }
         Self {
             ncols: grid.n_states(),
@@ -98,21 +155,57 @@ impl MeasurementMatrix {
     }
 }
 
-/// The rows of one sensor at `q` (`None`: no measurement).
-pub fn sensor_rows(grid: &Grid, model: SensorModel, q: Option<[f64; 2]>) -> Vec<SensorRow> {
-    let mut out = vec![SensorRow::default(); model.rows_per_sensor()];
-    let Some(corners) = q.and_then(|q| grid.cell(q)) else {
+/// The rows of one sensor at `q` (`None`: no measurement) whose velocity is not known.
+pub fn sensor_rows(grid: &Grid, fp: Footprint, q: Option<[f64; 2]>) -> Vec<SensorRow> {
+    moving_rows(grid, fp, q, [0.0; 2])
+}
+
+/// The rows of one sensor at `q` (`None`: no measurement) flying at `v` (m s⁻¹).
+pub fn moving_rows(grid: &Grid, fp: Footprint, q: Option<[f64; 2]>, v: [f64; 2]) -> Vec<SensorRow> {
+    let mut out = vec![SensorRow::default(); fp.rows_per_sensor()];
+    let Some(q) = q else {
         return out;
     };
-    for (r, c) in corners.iter().enumerate() {
-        if let Some(j) = grid.state(c.m, c.n) {
-            if c.w != 0.0 {
-                match model {
-                    SensorModel::FourRow => out[r].push(j, c.w),
-                    SensorModel::Point => out[0].push(j, c.w),
+    match fp {
+        Footprint::FourRow => {
+            for (r, (j, w)) in corner_weights(grid, q).enumerate() {
+                if let Some(j) = j {
+                    out[r].push(j, w);
                 }
+            }
+        }
+        Footprint::Point => point_row(grid, q, &mut out[0]),
+        Footprint::Swath { width_m, samples } => {
+            let speed = v[0].hypot(v[1]);
+            let n = if speed < AT_REST {
+                [0.0, 1.0]
+            } else {
+                [-v[1] / speed, v[0] / speed]
+            };
+            let last = (samples - 1) as f64;
+            for (j, row) in out.iter_mut().enumerate() {
+                let s = width_m * (j as f64 / last - 0.5);
+                point_row(grid, [q[0] + s * n[0], q[1] + s * n[1]], row);
             }
         }
     }
     out
+}
+
+/// The four corners of the cell that holds `q`, as (state index of an interior node,
+/// weight (43)); nothing outside the domain. A zero weight gives no entry.
+fn corner_weights(grid: &Grid, q: [f64; 2]) -> impl Iterator<Item = (Option<usize>, f64)> + '_ {
+    grid.cell(q).into_iter().flatten().map(move |c| {
+        let j = grid.state(c.m, c.n).filter(|_| c.w != 0.0);
+        (j, c.w)
+    })
+}
+
+/// The bilinear interpolation of `c` at `q` as one row (empty outside the domain).
+fn point_row(grid: &Grid, q: [f64; 2], row: &mut SensorRow) {
+    for (j, w) in corner_weights(grid, q) {
+        if let Some(j) = j {
+            row.push(j, w);
+        }
+    }
 }

@@ -117,3 +117,29 @@ fn time_series_has_one_row_per_record_interval_and_the_documented_columns() {
     assert!(rows.iter().all(|r| r.split(',').count() == cols));
     assert_eq!(r.collected.snapshots.len(), 2);
 }
+
+/// A swath (100 m, 5 readings) sees the plume beside the track as well as under it: on
+/// 60 s of the paper scenario it estimates the field better than the one-reading point
+/// sensor on the same tracks' planner, and both run to the end with every plan made.
+#[test]
+fn a_swath_estimates_the_field_better_than_a_point_sensor() {
+    use spillsense::sensing::SensorModel;
+    let mut point = shortened(60.0);
+    point.sensing.model = SensorModel::Point;
+    let mut swath = point.clone();
+    swath.sensing.model = SensorModel::Swath;
+    swath.sensing.swath_m = Some(100.0);
+    swath.sensing.swath_samples = Some(5);
+    swath.validate().unwrap();
+    let (p, w) = (
+        go(&point, StrategyKind::Adaptive),
+        go(&swath, StrategyKind::Adaptive),
+    );
+    let (cp, cw) = (
+        p.summary.concentration_error_integral,
+        w.summary.concentration_error_integral,
+    );
+    println!("∫‖c−ĉ‖: point {cp:.3}, swath {cw:.3}");
+    assert!(cw.is_finite() && cw < cp, "swath {cw} vs point {cp}");
+    assert_eq!((p.summary.plans_failed, w.summary.plans_failed), (0, 0));
+}

@@ -16,7 +16,7 @@ use spillsense::process::{
     Boundary, FixedSource, ProcessModel, SourceScaling, SourceTrack, UniformFlow,
 };
 use spillsense::scenario::Scenario;
-use spillsense::sensing::{MeasurementMatrix, SensorModel};
+use spillsense::sensing::{Footprint, MeasurementMatrix};
 
 /// Every measure, as the sweep lists them.
 fn all() -> Vec<Measure> {
@@ -190,7 +190,7 @@ fn gramian_errors(reference: GramianReference, hq: f64) -> (f64, f64) {
     let t0 = t - t_past;
     // A sensor moving on a straight line inside one cell, so C(q(τ)) is smooth.
     let q = |tau: f64| [60.0 + 5.0 * (tau - t0), 70.0 + 3.0 * (tau - t0)];
-    let c_of = |tau: f64| MeasurementMatrix::new(&grid, SensorModel::FourRow, &[q(tau)], None);
+    let c_of = |tau: f64| MeasurementMatrix::new(&grid, Footprint::FourRow, &[q(tau)], None);
     let ns = (t_past / hq).round() as usize;
     let samples: Vec<(f64, MeasurementMatrix)> = (0..=ns)
         .map(|i| {
@@ -223,7 +223,7 @@ fn gramian_errors(reference: GramianReference, hq: f64) -> (f64, f64) {
             let c = pad(
                 &ctc(&MeasurementMatrix::new(
                     &grid,
-                    SensorModel::FourRow,
+                    Footprint::FourRow,
                     &[[50.0 * m as f64, 50.0 * n as f64]],
                     None,
                 )),
@@ -350,7 +350,7 @@ fn circle_samples(
             let q: Vec<[f64; 2]> = centres.iter().map(|&c| circle(c, tau)).collect();
             (
                 tau,
-                MeasurementMatrix::new(grid, SensorModel::FourRow, &q, None),
+                MeasurementMatrix::new(grid, Footprint::FourRow, &q, None),
             )
         })
         .collect()
@@ -365,7 +365,7 @@ fn open_loop_psi(model: &ProcessModel, t: f64) -> Mat<f64> {
 }
 
 /// Spectrum of the past Gramian of UAV 1 on its circle over [0, 50] s; returns the rank.
-fn one_sensor_rank(model: &ProcessModel, grid: &Grid, sensor: SensorModel) -> usize {
+fn one_sensor_rank(model: &ProcessModel, grid: &Grid, sensor: Footprint) -> usize {
     let samples: Vec<(f64, MeasurementMatrix)> = (0..=100)
         .map(|i| {
             let tau = 0.5 * i as f64;
@@ -413,7 +413,7 @@ fn paper_gramian_is_numerically_rank_deficient() {
     let grid = s.grid();
 
     // One sensor over 50 s (spec §8's figure): the past part alone, both sensor models.
-    for sensor in [SensorModel::Point, SensorModel::FourRow] {
+    for sensor in [Footprint::Point, Footprint::FourRow] {
         let rank = one_sensor_rank(&model, &grid, sensor);
         assert!(
             rank < 42,

@@ -222,7 +222,7 @@ fn filter_map_ranks_like_the_gramian_map_on_the_paper_run() {
     let out = Arc::new(Mutex::new(Vec::new()));
     let src = Both {
         inner: GramianCost {
-            sensor: s.sensing.model,
+            sensor: s.sensing.footprint(),
             p3_initial: s.observer.p3_initial,
         },
         calls: 0,

@@ -8,7 +8,7 @@ use spillsense::estimation::{AdaptiveObserver, CovarianceChoice};
 use spillsense::planning::Backend;
 use spillsense::process::ProcessModel;
 use spillsense::scenario::{Scenario, StrategyKind};
-use spillsense::sensing::{MeasurementMatrix, SensorModel};
+use spillsense::sensing::{Footprint, MeasurementMatrix};
 use spillsense::simulation::RunOptions;
 
 fn max_abs(m: &Mat<f64>) -> f64 {
@@ -68,8 +68,8 @@ fn run_observer(
         let t = k as f64 * dt;
         model.update(t + 0.5 * dt, &mut om);
         model.update(t + dt, &mut o1);
-        let c0 = MeasurementMatrix::new(&model.grid, SensorModel::FourRow, &q_at(t), None);
-        let c1 = MeasurementMatrix::new(&model.grid, SensorModel::FourRow, &q_at(t + dt), None);
+        let c0 = MeasurementMatrix::new(&model.grid, Footprint::FourRow, &q_at(t), None);
+        let c1 = MeasurementMatrix::new(&model.grid, Footprint::FourRow, &q_at(t + dt), None);
         c0.apply(&c, &mut y0);
         rk.step([&o0, &om, &o1], &mut c, &theta, dt);
         c1.apply(&c, &mut y1);

@@ -10,7 +10,7 @@ use spillsense::estimation::{AdaptiveObserver, ThetaUpdate};
 use spillsense::planning::Backend;
 use spillsense::process::{integrate, Operators, ProcessModel};
 use spillsense::scenario::{Scenario, StrategyKind};
-use spillsense::sensing::{MeasurementMatrix, SensorModel};
+use spillsense::sensing::{Footprint, MeasurementMatrix};
 use spillsense::simulation::RunOptions;
 
 /// The paper scenario under `kalman`, with a noisy sensor.
@@ -163,7 +163,7 @@ fn kalman_equals_a_dense_filter_of_the_augmented_state() {
     };
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut read = |t: f64, c: &[f64]| {
-        let cm = MeasurementMatrix::new(&model.grid, SensorModel::FourRow, &positions(t), None);
+        let cm = MeasurementMatrix::new(&model.grid, Footprint::FourRow, &positions(t), None);
         let mut y = vec![0.0; cm.nrows()];
         cm.apply(c, &mut y);
         for v in y.iter_mut() {

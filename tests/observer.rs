@@ -4,7 +4,7 @@ use faer::Mat;
 use spillsense::estimation::{AdaptiveObserver, ObserverSettings};
 use spillsense::process::{integrate, Operators, ProcessModel, Rk4Workspace};
 use spillsense::scenario::Scenario;
-use spillsense::sensing::{MeasurementMatrix, SensorModel, SensorRow};
+use spillsense::sensing::{Footprint, MeasurementMatrix, SensorRow};
 use spillsense::sparse::Csr;
 
 // ---------------------------------------------------------------- small plant
@@ -196,7 +196,7 @@ fn run_static(
         dt,
         |_, _| {},
     );
-    let cm = MeasurementMatrix::new(&model.grid, SensorModel::FourRow, sensors, None);
+    let cm = MeasurementMatrix::new(&model.grid, Footprint::FourRow, sensors, None);
     let mut obs_settings = s.observer.clone();
     obs_settings.dt = dt;
     let mut obs = AdaptiveObserver::new(&obs_settings, n, theta.len(), cm.nrows(), 0.0);

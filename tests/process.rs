@@ -7,7 +7,7 @@ use spillsense::process::{
     FlowField, PaperFlow, PaperTrack, ProcessModel, SourceScaling, UniformFlow,
 };
 use spillsense::scenario::Scenario;
-use spillsense::sensing::{MeasurementMatrix, SensorModel};
+use spillsense::sensing::{Footprint, MeasurementMatrix};
 
 fn model(grid: Grid, d: f64, flow: Arc<dyn FlowField>, boundary: Boundary) -> ProcessModel {
     ProcessModel {
@@ -162,12 +162,61 @@ fn gaussian_puff_in_uniform_flow_matches_the_analytic_solution() {
     assert!(err < 0.02 * peak, "max error {err:e} vs peak {peak:e}");
 }
 
+/// The swath's readings lie across the track: flying at `v = (3, 4)` m/s (heading
+/// (0.6, 0.8)) its normal is (−0.8, 0.6), and reading `j` of 5 across 100 m is at
+/// `q + (−50 + 25 j) (−0.8, 0.6)`. On a field linear in x and y, the bilinear
+/// interpolation of every reading is exact, so `C c` equals the field at those points,
+/// computed here without the grid (tolerance 1e-12: round-off of sums of four terms of
+/// order 10³).
+#[test]
+fn a_swath_reads_a_linear_field_exactly_across_the_track() {
+    let grid = Grid::new(19, 19, 50.0);
+    let field = |x: f64, y: f64| 3.0 + 0.01 * x - 0.02 * y;
+    let c: Vec<f64> = (1..=19)
+        .flat_map(|n| (1..=19).map(move |m| field(50.0 * m as f64, 50.0 * n as f64)))
+        .collect();
+    let fp = Footprint::Swath {
+        width_m: 100.0,
+        samples: 5,
+    };
+    let q = [[480.0, 510.0], [300.0, 700.0]];
+    let v = [[3.0, 4.0], [0.0, 0.0]];
+    let cm = MeasurementMatrix::moving(&grid, fp, &q, Some(&v), None);
+    assert_eq!(cm.nrows(), 10, "5 readings per UAV");
+    let mut y = vec![0.0; 10];
+    cm.apply(&c, &mut y);
+    for j in 0..5 {
+        let s = -50.0 + 25.0 * j as f64;
+        // UAV 1 across its track; UAV 2 at rest reads across +x (normal +y).
+        let expect = [
+            field(480.0 - 0.8 * s, 510.0 + 0.6 * s),
+            field(300.0, 700.0 + s),
+        ];
+        for (i, e) in expect.into_iter().enumerate() {
+            let got = y[5 * i + j];
+            assert!((got - e).abs() < 1e-12, "UAV {i} reading {j}: {got} vs {e}");
+        }
+    }
+    // A reading off the domain is a zero row; the others still read.
+    let cm = MeasurementMatrix::moving(&grid, fp, &[[20.0, 500.0]], Some(&[[0.0, 1.0]]), None);
+    let empty: Vec<bool> = cm.rows.iter().map(|r| r.len == 0).collect();
+    assert_eq!(
+        empty,
+        [false, false, false, true, true],
+        "x = 70, 45, 20, -5, -30"
+    );
+    // A dropped sample drops the whole swath.
+    let cm = MeasurementMatrix::moving(&grid, fp, &q, Some(&v), Some(&[true, false]));
+    assert!(cm.rows[..5].iter().all(|r| r.len > 0));
+    assert!(cm.rows[5..].iter().all(|r| r.len == 0));
+}
+
 #[test]
 fn b_and_c_match_hand_computed_entries() {
     let grid = Grid::new(9, 9, 50.0);
     // Inside a cell: q = (60, 120) lies in cell v = 1, w = 2 with s_x = 0.2, s_y = 0.4.
     // (9): rows (1,2)→state 9: 0.8·0.6; (2,2)→10: 0.2·0.6; (1,3)→18: 0.8·0.4; (2,3)→19: 0.2·0.4.
-    let cm = MeasurementMatrix::new(&grid, SensorModel::FourRow, &[[60.0, 120.0]], None).to_dense();
+    let cm = MeasurementMatrix::new(&grid, Footprint::FourRow, &[[60.0, 120.0]], None).to_dense();
     let expect = [(0, 9, 0.48), (1, 10, 0.12), (2, 18, 0.32), (3, 19, 0.08)];
     for (r, j, w) in expect {
         assert!(
@@ -181,15 +230,15 @@ fn b_and_c_match_hand_computed_entries() {
         .sum();
     assert!((total - 1.0).abs() < 1e-14);
     // On an edge, q = (75, 100): half each on nodes (1,2) = 9 and (2,2) = 10.
-    let cm = MeasurementMatrix::new(&grid, SensorModel::Point, &[[75.0, 100.0]], None).to_dense();
+    let cm = MeasurementMatrix::new(&grid, Footprint::Point, &[[75.0, 100.0]], None).to_dense();
     assert!((cm[(0, 9)] - 0.5).abs() < 1e-14 && (cm[(0, 10)] - 0.5).abs() < 1e-14);
     // On a node, q = (100, 150) = node (2, 3), state (3−1)·9 + 1 = 19: weight exactly 1.
-    let cm = MeasurementMatrix::new(&grid, SensorModel::Point, &[[100.0, 150.0]], None).to_dense();
+    let cm = MeasurementMatrix::new(&grid, Footprint::Point, &[[100.0, 150.0]], None).to_dense();
     assert_eq!(cm[(0, 19)], 1.0);
     assert_eq!((0..81).filter(|&j| cm[(0, j)] != 0.0).count(), 1);
     // Near a boundary, q = (20, 480): cell v = 0, w = 9, s_x = 0.4, s_y = 0.6; only
     // corner (1, 9) = state 72 is interior, weight 0.4·0.4 = 0.16; the other rows are 0.
-    let cm = MeasurementMatrix::new(&grid, SensorModel::FourRow, &[[20.0, 480.0]], None).to_dense();
+    let cm = MeasurementMatrix::new(&grid, Footprint::FourRow, &[[20.0, 480.0]], None).to_dense();
     for r in 0..4 {
         let nz: Vec<(usize, f64)> = (0..81)
             .filter(|&j| cm[(r, j)] != 0.0)
@@ -204,7 +253,7 @@ fn b_and_c_match_hand_computed_entries() {
         }
     }
     // Outside the domain: no measurement at all.
-    let cm = MeasurementMatrix::new(&grid, SensorModel::FourRow, &[[-5.0, 100.0]], None);
+    let cm = MeasurementMatrix::new(&grid, Footprint::FourRow, &[[-5.0, 100.0]], None);
     assert!(cm.rows.iter().all(|r| r.len == 0));
     // B: a source at (60, 120) has the same weights in its column; per-area divides by h².
     for (scaling, k) in [

@@ -297,3 +297,65 @@ fn observer_and_sensing_magnitudes_are_checked() {
     });
     assert_eq!(k, "sensing.noise_std");
 }
+
+/// `sensing.model = "swath"` needs its width and readings, and they are read only with
+/// it; each bad value is refused by its key.
+#[test]
+fn swath_geometry_is_checked_with_its_key() {
+    use toml::Value::{Float, Integer, String as S};
+    let swath = |d: &mut toml::Table, w: Option<toml::Value>, k: Option<toml::Value>| {
+        let s = section(d, "sensing");
+        s.insert("model".into(), S("swath".into()));
+        if let Some(w) = w {
+            s.insert("swath_m".into(), w);
+        }
+        if let Some(k) = k {
+            s.insert("swath_samples".into(), k);
+        }
+    };
+    for (w, k, key, why) in [
+        (None, Some(Integer(5)), "sensing.swath_m", "needed"),
+        (Some(Float(100.0)), None, "sensing.swath_samples", "needed"),
+        (Some(Float(0.0)), Some(Integer(5)), "sensing.swath_m", ""),
+        (
+            Some(Float(f64::NAN)),
+            Some(Integer(5)),
+            "sensing.swath_m",
+            "",
+        ),
+        (
+            Some(Float(1e4)),
+            Some(Integer(5)),
+            "sensing.swath_m",
+            "wider than the domain",
+        ),
+        (
+            Some(Float(100.0)),
+            Some(Integer(1)),
+            "sensing.swath_samples",
+            "2 to 64",
+        ),
+        (
+            Some(Float(100.0)),
+            Some(Integer(65)),
+            "sensing.swath_samples",
+            "2 to 64",
+        ),
+    ] {
+        let (got, reason) = invalid(|d| swath(d, w.clone(), k.clone()));
+        assert_eq!(got, key, "{w:?} {k:?}: {reason}");
+        assert!(reason.contains(why), "{key}: {reason}");
+    }
+    let (k, r) = invalid(|d| {
+        section(d, "sensing").insert("swath_m".into(), Float(100.0));
+    });
+    assert_eq!(
+        (k.as_str(), r.contains("only with")),
+        ("sensing.swath_m", true)
+    );
+    // A good swath loads.
+    let mut doc: toml::Table = toml::from_str(&paper_text()).unwrap();
+    swath(&mut doc, Some(Float(100.0)), Some(Integer(5)));
+    let s = Scenario::from_toml_str(&toml::to_string(&doc).unwrap(), "t.toml").unwrap();
+    assert_eq!(s.sensing.footprint().rows_per_sensor(), 5);
+}

@@ -165,7 +165,7 @@ pub fn bench_sweep(
                 model.operators(100.0 + dt),
             );
             let q: Vec<[f64; 2]> = s.uavs.iter().map(|u| u.q0).collect();
-            let cm = MeasurementMatrix::new(&model.grid, s.sensing.model, &q, None);
+            let cm = MeasurementMatrix::new(&model.grid, s.sensing.footprint(), &q, None);
             let y = vec![0.01; cm.nrows()];
             let mut obs = AdaptiveObserver::on_grid(
                 &s.observer_settings(),

@@ -137,7 +137,7 @@ fn estimation(s: &mut String, x: &Text) {
     let _ = writeln!(
         s,
         "[sensing]   # an IR/UV scanner: RESULTS.md measures these on response_5km.toml\n\
-         model = \"four_row\"\n\
+         model = \"four_row\"     # or a line scanner across the track: model = \"swath\", swath_m = 200.0 (m), swath_samples = 5\n\
          noise_std = 0.01       # g/m^2: the floor on clean water\n\
          noise_relative = 0.1   # 10 % of the reading\n\
          dropout = 0.05         # 5 % of the samples lost\n\

@@ -26,14 +26,14 @@ use super::measure::{CostMeasure, Evaluation, Gramian, MeasureWorkspace, Spectru
 use super::settings::CostMapSettings;
 use crate::estimation::Covariance;
 use crate::process::ProcessModel;
-use crate::sensing::{MeasurementMatrix, SensorModel, SensorRow};
+use crate::sensing::{Footprint, MeasurementMatrix, SensorRow};
 
 /// What the cost approximator needs from the rest of the loop at time `t`.
 #[derive(Clone, Copy)]
 pub struct CostMapInput<'a> {
     pub model: &'a ProcessModel,
     /// Sensor model of the static sensor at each area centre (§4).
-    pub sensor: SensorModel,
+    pub sensor: Footprint,
     /// Now (s).
     pub t: f64,
     /// Past measurement matrices `(τ, C(q(τ)))` as the observer used them; those in
@@ -64,7 +64,7 @@ impl<'a> CostMapInput<'a> {
     pub fn new(model: &'a ProcessModel, t: f64) -> Self {
         Self {
             model,
-            sensor: SensorModel::FourRow,
+            sensor: Footprint::FourRow,
             t,
             samples: &[],
             p3: None,

@@ -34,7 +34,7 @@ use super::approximator::CostMapInput;
 use super::extended::Transition;
 use super::map::{Area, CostMapError};
 use super::settings::{CostMapSettings, GramianReference};
-use crate::sensing::{sensor_rows, SensorRow};
+use crate::sensing::{moving_rows, sensor_rows, Footprint, SensorRow};
 
 /// Everything shared by the areas of one cost-map call.
 pub(crate) struct Plan {
@@ -119,18 +119,33 @@ pub(crate) fn past_weights(
 
 /// Areas per side and the non-empty sensor rows of a static sensor at each area
 /// centre `Q_mn = (D_xy m, D_xy n)`, area index `(n − 1) N_areas,x + (m − 1)`.
+///
+/// A swath reads across the track a UAV will fly, which the map does not know: an
+/// area's rows are those of a swath flown along `x` and of one flown along `y`, each
+/// scaled by `1/√2`, so that their `CᵀC` is the mean of the two headings' (the
+/// information of a heading drawn at random from the two).
 pub(crate) fn area_rows(
     settings: &CostMapSettings,
     grid: &crate::grid::Grid,
-    sensor: crate::sensing::SensorModel,
+    sensor: Footprint,
 ) -> ((usize, usize), Vec<Vec<SensorRow>>) {
     let na = settings.areas(grid);
     let d_xy = settings.gamma_xy as f64 * grid.h;
     let mut areas = Vec::with_capacity(na.0 * na.1);
     for an in 1..=na.1 {
         for am in 1..=na.0 {
-            let q = [d_xy * am as f64, d_xy * an as f64];
-            let mut r = sensor_rows(grid, sensor, Some(q));
+            let q = Some([d_xy * am as f64, d_xy * an as f64]);
+            let mut r = match sensor {
+                Footprint::Swath { .. } => {
+                    let mut r = moving_rows(grid, sensor, q, [1.0, 0.0]);
+                    r.extend(moving_rows(grid, sensor, q, [0.0, 1.0]));
+                    for row in &mut r {
+                        row.scale(std::f64::consts::FRAC_1_SQRT_2);
+                    }
+                    r
+                }
+                _ => sensor_rows(grid, sensor, q),
+            };
             r.retain(|r| r.len > 0);
             areas.push(r);
         }
@@ -333,4 +348,46 @@ pub fn extended_gramians(
         ny: plan.na.1,
         w,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+    use crate::sensing::MeasurementMatrix;
+
+    /// A swath's area rows carry the mean information of the two headings: their
+    /// `Σ rᵀr` equals `½ (C_xᵀC_x + C_yᵀC_y)` of the swath flown along x and along y at
+    /// the area centre, built by `MeasurementMatrix::moving` (tolerance 1e-15: one
+    /// product of weights in [0, 1] and a factor ½).
+    #[test]
+    fn swath_area_rows_average_the_two_headings() {
+        let grid = Grid::new(9, 9, 50.0);
+        let settings = CostMapSettings::default();
+        let fp = Footprint::Swath {
+            width_m: 120.0,
+            samples: 4,
+        };
+        let (na, areas) = area_rows(&settings, &grid, fp);
+        let d_xy = settings.gamma_xy as f64 * grid.h;
+        let n = grid.n_states();
+        for (k, rows) in areas.iter().enumerate() {
+            let q = [d_xy * (k % na.0 + 1) as f64, d_xy * (k / na.0 + 1) as f64];
+            let mut want = faer::Mat::<f64>::zeros(n, n);
+            for v in [[1.0, 0.0], [0.0, 1.0]] {
+                let c = MeasurementMatrix::moving(&grid, fp, &[q], Some(&[v]), None).to_dense();
+                want += 0.5 * c.transpose() * &c;
+            }
+            let mut got = faer::Mat::<f64>::zeros(n, n);
+            for r in rows {
+                for (i, a) in r.iter() {
+                    for (j, b) in r.iter() {
+                        got[(i, j)] += a * b;
+                    }
+                }
+            }
+            let err = (&got - &want).norm_max();
+            assert!(err < 1e-15, "area {k} at {q:?}: {err:e}");
+        }
+    }
 }

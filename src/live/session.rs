@@ -40,7 +40,7 @@ use crate::geo::LocalFrame;
 use crate::grid::Grid;
 use crate::planning::{PlannerSettings, RecedingPlanner};
 use crate::scenario::Scenario;
-use crate::sensing::{sensor_rows, MeasurementMatrix, SensorModel, SensorRow};
+use crate::sensing::{sensor_rows, Footprint, MeasurementMatrix, SensorRow};
 use crate::simulation::strategies::GramianCost;
 use crate::simulation::{Assimilator, Readings};
 
@@ -145,7 +145,7 @@ impl Session {
             vehicles: (0..nv).map(|_| Vehicle::default()).collect(),
             counters: Counters::default(),
             cost: GramianCost {
-                sensor: SensorModel::Point,
+                sensor: Footprint::Point,
                 p3_initial: s.observer.p3_initial,
             },
             planner: RecedingPlanner::new(inner, settings),
@@ -557,7 +557,7 @@ impl Session {
             let row = match val {
                 Some((val, q)) => {
                     y.push(val);
-                    sensor_rows(&self.grid, SensorModel::Point, Some(q))[0]
+                    sensor_rows(&self.grid, Footprint::Point, Some(q))[0]
                 }
                 None => {
                     y.push(0.0);
@@ -607,7 +607,7 @@ impl Session {
                     .filter(|v| !v.lost)
                     .filter_map(|v| v.position_at(t))
                     .collect();
-                let cm = MeasurementMatrix::new(&self.grid, SensorModel::Point, &q, None);
+                let cm = MeasurementMatrix::new(&self.grid, Footprint::Point, &q, None);
                 self.asm.push_past(t, cm);
             }
             if k % self.tick_every == 0 {

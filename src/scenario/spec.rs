@@ -10,7 +10,7 @@ use crate::geo::GeoSpec;
 use crate::io::mission::MissionSettings;
 use crate::planning::PlannerSettings;
 use crate::process::{Advection, Boundary, SourceScaling};
-use crate::sensing::SensorModel;
+use crate::sensing::{Footprint, SensorModel};
 use crate::vehicle::UavParams;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -219,6 +219,28 @@ pub struct SensingSpec {
     pub dropout: f64,
     /// Seed of the noise and dropout generator.
     pub seed: u64,
+    /// `model = "swath"`: the scanner's cross-track width in m (its footprint on the
+    /// water: about twice the flying height for a 90° field of view).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swath_m: Option<f64>,
+    /// `model = "swath"`: readings per sample across the swath (at least 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swath_samples: Option<usize>,
+}
+
+impl SensingSpec {
+    /// What one sample reads. A swath without its geometry is refused when the
+    /// scenario loads (`check_sensing`); here it reads as a point.
+    pub fn footprint(&self) -> Footprint {
+        match (self.model, self.swath_m, self.swath_samples) {
+            (SensorModel::FourRow, ..) => Footprint::FourRow,
+            (SensorModel::Point, ..) => Footprint::Point,
+            (SensorModel::Swath, Some(width_m), Some(samples)) => {
+                Footprint::Swath { width_m, samples }
+            }
+            (SensorModel::Swath, ..) => Footprint::Point,
+        }
+    }
 }
 
 impl Default for SensingSpec {
@@ -229,6 +251,8 @@ impl Default for SensingSpec {
             noise_relative: 0.0,
             dropout: 0.0,
             seed: 1,
+            swath_m: None,
+            swath_samples: None,
         }
     }
 }

@@ -68,13 +68,13 @@ pub fn run(
     let mut truth = Truth::new(s);
     let mut fleet = Fleet::new(s, strategy)?;
     let mut sensor = Sensor::new(s, truth.model.grid, opts);
-    let rows = fleet.q.len() * s.sensing.model.rows_per_sensor();
+    let rows = fleet.q.len() * s.sensing.footprint().rows_per_sensor();
     let observer_model = match s.observer.forecast {
         Some(_) => s.observer_model(),
         None => truth.model.clone(),
     };
     let mut asm = Assimilator::new(s, observer_model, rows);
-    asm.start(sensor.measure(&fleet.q, &truth.c));
+    asm.start(sensor.measure(&fleet.q, &fleet.velocities(), &truth.c));
     let mut rec = Recorder::new(s, &truth, &fleet);
     let info = RunInfo {
         strategy: name.clone(),
@@ -93,7 +93,9 @@ pub fn run(
     for k in 0..rec.steps {
         let t = k as f64 * dt;
         if k % quad_every == 0 {
-            let cm = MeasurementMatrix::new(&truth.model.grid, s.sensing.model, &fleet.q, None);
+            let v = fleet.velocities();
+            let fp = s.sensing.footprint();
+            let cm = MeasurementMatrix::moving(&truth.model.grid, fp, &fleet.q, Some(&v), None);
             asm.push_past(t, cm);
         }
         if k % tick_every == 0 {
@@ -117,7 +119,7 @@ pub fn run(
                 uav,
                 t,
             })?;
-        asm.step(sensor.measure(&fleet.q, &truth.c))
+        asm.step(sensor.measure(&fleet.q, &fleet.velocities(), &truth.c))
             .map_err(|source| SimulationError::Observer {
                 strategy: name.clone(),
                 source,
@@ -221,6 +223,15 @@ impl Fleet {
         }
     }
 
+    /// The sensors' velocities `ṙ_i` (m s⁻¹; zero for fixed sensors): a swath reads
+    /// across them.
+    fn velocities(&self) -> Vec<[f64; 2]> {
+        match &self.motion {
+            Motion::Fixed(p) => vec![[0.0; 2]; p.len()],
+            Motion::Tracking => self.uavs.iter().map(|u| u.r).collect(),
+        }
+    }
+
     /// The references' positions at `t` (the sensor positions without references).
     fn references_at(&self, t: f64) -> Vec<[f64; 2]> {
         if self.refs.is_empty() {
@@ -275,13 +286,13 @@ impl<'a> Sensor<'a> {
     }
 
     /// `C(q)` (a zero row for a dropped sample) and `y = C(q) c + noise`.
-    fn measure(&mut self, q: &[[f64; 2]], c: &[f64]) -> Readings {
+    fn measure(&mut self, q: &[[f64; 2]], v: &[[f64; 2]], c: &[f64]) -> Readings {
         let sen = &self.s.sensing;
         let rng = &mut self.rng;
         let active: Vec<bool> = (0..q.len())
             .map(|_| !(sen.dropout > 0.0 && rng.random::<f64>() < sen.dropout))
             .collect();
-        let cm = MeasurementMatrix::new(&self.grid, sen.model, q, Some(&active));
+        let cm = MeasurementMatrix::moving(&self.grid, sen.footprint(), q, Some(v), Some(&active));
         let mut y = vec![0.0; cm.nrows()];
         cm.apply(c, &mut y);
         if sen.noise_std > 0.0 || sen.noise_relative > 0.0 {

@@ -244,7 +244,7 @@ mod tests {
     use super::*;
     use crate::costmap::Transition;
     use crate::estimation::covariance::DenseCovariance;
-    use crate::sensing::{sensor_rows, SensorModel};
+    use crate::sensing::{sensor_rows, Footprint};
     use faer::linalg::solvers::DenseSolveCore;
     use rand::{Rng, SeedableRng};
 
@@ -279,7 +279,7 @@ mod tests {
         let psis: Vec<Mat<f64>> = (0..3)
             .map(|_| Mat::from_fn(n, p, |_, _| rng.random::<f64>() - 0.5))
             .collect();
-        let mut rows = sensor_rows(&grid, SensorModel::FourRow, Some([240.0, 260.0]));
+        let mut rows = sensor_rows(&grid, Footprint::FourRow, Some([240.0, 260.0]));
         rows.retain(|r| r.len > 0);
         let ops0 = model.operators(t);
         let cov = DenseCovariance::from_matrix(pz.clone());

@@ -25,7 +25,7 @@ use crate::live::transport::{self, Transport};
 use crate::process::{spin_up, ProcessStepper};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
-use crate::sensing::{sensor_rows, SensorModel};
+use crate::sensing::{sensor_rows, Footprint};
 use crate::vehicle::UavState;
 
 /// Command-line switches of `fly-sim`.
@@ -330,7 +330,7 @@ impl FlySim {
                 hdg: u16::MAX,
             })];
             let dropped = self.dropout > 0.0 && self.rng.random::<f64>() < self.dropout;
-            let row = sensor_rows(&grid, SensorModel::Point, Some(u.state.q))[0];
+            let row = sensor_rows(&grid, Footprint::Point, Some(u.state.q))[0];
             let mut y = row.dot(&self.c);
             if self.noise_std > 0.0 || self.noise_relative > 0.0 {
                 // y = C c (1 + ρ ε₂) + σ ε₁ (`sensing.noise_relative`).

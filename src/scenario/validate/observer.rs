@@ -6,7 +6,10 @@
 use super::super::field_error::num;
 use super::super::Scenario;
 use super::process::MAX_LEAK_RATE;
-use super::{magnitude_at_most, non_negative, Checked, FieldError, MAX_MAGNITUDE, MAX_STEPS};
+use super::{
+    magnitude_at_most, non_negative, positive, Checked, FieldError, MAX_MAGNITUDE, MAX_STEPS,
+};
+use crate::sensing::SensorModel;
 
 /// Largest `P₃ τ / r` (`τ = observer.dt / 2`, the measurement half-step of the
 /// observer's splitting): the measurement update takes `P₃` down to about `R₃/τ` in
@@ -21,6 +24,11 @@ pub const MAX_P3_TAU_OVER_R: f64 = 1e12;
 /// and the information `dt ΨᵀCᵀR₃⁻¹CΨ` about `θ`; `r ≥ 10⁻¹⁰⁰` keeps `1/r` within
 /// [`MAX_MAGNITUDE`].
 pub const MIN_R: f64 = 1.0 / MAX_MAGNITUDE;
+
+/// Most readings per swath sample: each is a row of `y`, and the observer's
+/// measurement update solves with `S = C P₃ Cᵀ + R` of (UAVs × readings)², so 64 per
+/// UAV keeps a fleet's `S` small beside `P₃` (a scanner's pixels are binned to this).
+pub const MAX_SWATH_SAMPLES: usize = 64;
 
 impl Scenario {
     pub(super) fn check_sensing(&self) -> Checked {
@@ -44,6 +52,45 @@ impl Scenario {
                 "sensing.dropout",
                 format!("is a probability in [0, 1), got {}", s.dropout),
             ));
+        }
+        self.check_swath()
+    }
+
+    /// `sensing.swath_m` and `sensing.swath_samples`: both with `model = "swath"`,
+    /// neither without it. The width is positive and at most the domain's longer side
+    /// (a wider line reads mostly outside it); the readings per sample are 2 to
+    /// [`MAX_SWATH_SAMPLES`].
+    fn check_swath(&self) -> Checked {
+        let s = &self.sensing;
+        let swath = s.model == SensorModel::Swath;
+        for (key, given) in [
+            ("sensing.swath_m", s.swath_m.is_some()),
+            ("sensing.swath_samples", s.swath_samples.is_some()),
+        ] {
+            if swath && !given {
+                return Err(FieldError::new(key, "is needed with model = \"swath\""));
+            }
+            if !swath && given {
+                return Err(FieldError::new(key, "is read only with model = \"swath\""));
+            }
+        }
+        if let Some(w) = s.swath_m {
+            positive("sensing.swath_m", w)?;
+            let [lx, ly] = self.grid().extent();
+            magnitude_at_most(
+                "sensing.swath_m",
+                w,
+                lx.max(ly),
+                "a swath wider than the domain reads mostly outside it",
+            )?;
+        }
+        if let Some(k) = s.swath_samples {
+            if !(2..=MAX_SWATH_SAMPLES).contains(&k) {
+                return Err(FieldError::new(
+                    "sensing.swath_samples",
+                    format!("is 2 to {MAX_SWATH_SAMPLES} readings across the swath, got {k}"),
+                ));
+            }
         }
         Ok(())
     }

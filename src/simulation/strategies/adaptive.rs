@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::costmap::{cost_map, Area, CostMap, CostMapInput, CostMapSettings, CostMapStatus};
 use crate::grid::Grid;
 use crate::planning::{PlanRequest, PlanSource, Planner, PlannerSettings, RecedingPlanner};
-use crate::sensing::SensorModel;
+use crate::sensing::Footprint;
 use crate::simulation::strategy::{Motion, PlanContext, PlanEvent, Strategy, StrategyError};
 use crate::vehicle::{
     Reference, SplineReference, SplineStart, SwitchedReference, UavState, Waypoint,
@@ -63,7 +63,7 @@ impl CostSource for RandomCost {
 
 /// The cost approximator (35)–(41) with the scenario's measure.
 pub struct GramianCost {
-    pub sensor: SensorModel,
+    pub sensor: Footprint,
     /// `P₃(0)` scale, the prior when the observer's `P₃` at `t₀` is not available.
     pub p3_initial: f64,
 }

@@ -45,7 +45,7 @@ pub fn strategy_for(
         StrategyKind::Adaptive => Box::new(Adaptive::new(
             "adaptive",
             Box::new(GramianCost {
-                sensor: s.sensing.model,
+                sensor: s.sensing.footprint(),
                 p3_initial: s.observer.p3_initial,
             }),
             &s.planner,
