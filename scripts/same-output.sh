@@ -9,7 +9,7 @@
 # `cost_seconds` of the CSV files, the keys `wall_seconds` and `plan_seconds_*` of
 # summary.json, and timing.csv. Those are compared with the wall-clock values blanked.
 # Prints each file that differs and exits 1 if any does.
-# With SAME_OUTPUT_ADDED=1, a column of a CSV file or a key of a JSON file that only the
+# With SAME_OUTPUT_ADDED=1, a column of a CSV file or a key of a JSON or TOML file that only the
 # new build writes is listed, not counted as a difference: the rest of the file (the
 # old build's columns, in its order, and its keys) must still be identical.
 # Usage: [SAME_OUTPUT_ADDED=1] scripts/same-output.sh OLD_BINARY NEW_BINARY [WORK_DIR]
@@ -42,7 +42,7 @@ for side in old new; do
 done
 
 python3 - "$work/old" "$work/new" "${SAME_OUTPUT_ADDED:-0}" <<'EOF'
-import csv, io, json, pathlib, sys
+import csv, io, json, pathlib, sys, tomllib
 old, new = map(pathlib.Path, sys.argv[1:3])
 allow_added = sys.argv[3] == "1"
 WALL_COLS = {"plan_seconds", "cost_seconds", "wall_seconds", "plan_seconds_mean", "plan_seconds_max"}
@@ -65,8 +65,9 @@ def masked(p, like=None):
                 order = range(len(header))
             keep = [i for i in order if header[i] not in WALL_COLS]
             b = "\n".join(",".join(r[i] for i in keep if i < len(r)) for r in rows).encode()
-    elif p.suffix == ".json":
-        ref = json.loads(like.read_bytes()) if like is not None and allow_added else None
+    elif p.suffix in (".json", ".toml"):
+        load = json.loads if p.suffix == ".json" else (lambda b: tomllib.loads(b.decode()))
+        ref = load(like.read_bytes()) if like is not None and allow_added else None
         def strip(v, r, path):
             if isinstance(v, dict):
                 if isinstance(r, dict):
@@ -81,7 +82,7 @@ def masked(p, like=None):
                 return [strip(x, y, path) for x, y in zip(v, rs)]
             return v
         try:
-            b = json.dumps(strip(json.loads(b), ref, ""), sort_keys=True).encode()
+            b = json.dumps(strip(load(b), ref, ""), sort_keys=True).encode()
         except ValueError:
             pass
     return b
