@@ -42,8 +42,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Strategies to run (default: the scenario's `strategies.run`).
-        #[arg(long, value_delimiter = ',')]
-        strategies: Vec<String>,
+        #[arg(long, value_enum, value_delimiter = ',')]
+        strategies: Vec<StrategyKind>,
         /// Also write every cost map (CSV and a PNG per future step).
         #[arg(long)]
         cost_maps: bool,
@@ -118,20 +118,6 @@ enum Command {
     },
 }
 
-fn kinds(names: &[String], s: &Scenario) -> Result<Vec<StrategyKind>, app::AppError> {
-    if names.is_empty() {
-        return Ok(s.strategies.run.clone());
-    }
-    names
-        .iter()
-        .map(|n| {
-            StrategyKind::parse(n).ok_or_else(|| {
-                app::AppError::Invalid(format!("unknown strategy `{n}`: expected adaptive, static, circular, lawnmower or random_cost"))
-            })
-        })
-        .collect()
-}
-
 fn run(cli: Cli) -> Result<(), app::AppError> {
     match cli.command {
         Command::Simulate { scenario, out } => {
@@ -153,7 +139,11 @@ fn run(cli: Cli) -> Result<(), app::AppError> {
         } => {
             let mut s = Scenario::load(&scenario)?;
             s.strategies.write_cost_maps |= cost_maps;
-            let k = kinds(&strategies, &s)?;
+            let k = if strategies.is_empty() {
+                s.strategies.run.clone()
+            } else {
+                strategies
+            };
             let t = std::time::Instant::now();
             let runs = app::compare(&s, &out, &k, !cli.quiet)?;
             let wall = t.elapsed().as_secs_f64();

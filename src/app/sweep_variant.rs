@@ -57,7 +57,8 @@ impl Variant {
         };
         let kind = StrategyKind::parse(kind).ok_or_else(|| {
             AppError::Invalid(format!(
-                "unknown strategy `{kind}` (adaptive, static, circular, lawnmower, random_cost)"
+                "unknown strategy `{kind}` ({})",
+                StrategyKind::names()
             ))
         })?;
         match measure {

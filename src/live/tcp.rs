@@ -247,9 +247,9 @@ impl Transport for TcpIn {
         None
     }
 
+    /// To the client heard last.
     fn send(&mut self, bytes: &[u8]) -> bool {
-        self.last
-            .is_some_and(|j| self.send_to(bytes, Peer::Index(j)))
+        self.last_peer().is_some_and(|p| self.send_to(bytes, p))
     }
 
     fn last_peer(&self) -> Option<Peer> {

@@ -342,6 +342,12 @@ impl StrategyKind {
     pub fn parse(s: &str) -> Option<Self> {
         <Self as clap::ValueEnum>::from_str(s, false).ok()
     }
+
+    /// Every strategy's name, comma-separated (for messages).
+    pub fn names() -> String {
+        let all = <Self as clap::ValueEnum>::value_variants();
+        all.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
+    }
 }
 
 /// §10: two sensors fixed at (150, 300) and (450, 300) m.
