@@ -220,11 +220,8 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
-            let mut src = std::error::Error::source(&e);
-            while let Some(s) = src {
-                eprintln!("  caused by: {s}");
-                src = s.source();
+            for line in app::report_lines(&e) {
+                eprintln!("{line}");
             }
             ExitCode::FAILURE
         }

@@ -200,9 +200,11 @@ fn a_fixed_source_may_be_given_in_lat_lon() {
     }
 }
 
-/// `main` prints an error and then each `source()` under it as `caused by:`. An input
+/// `main` prints an error and then each `source()` under it as `caused by:`, leaving
+/// out a cause its parent's message already quotes (`app::report_lines`). An input
 /// file a scenario cannot read keeps the reader's own error under the one naming the
-/// scenario's key, down to the operating system's.
+/// scenario's key, down to the operating system's, and the printed lines show every
+/// cause's text exactly once.
 #[cfg(feature = "netcdf")]
 #[test]
 fn an_unreadable_input_of_a_scenario_keeps_its_cause_chain() {
@@ -212,13 +214,17 @@ fn an_unreadable_input_of_a_scenario_keeps_its_cause_chain() {
     use spillsense::io::ais::AisError;
     use spillsense::io::netcdf_reader::ForcingError;
 
-    /// The lines `main` prints for `e`.
+    /// The lines `main` prints for `e`, checked: every cause's text is in them, and
+    /// no line repeats the one before it.
     fn printed(e: &app::AppError) -> Vec<String> {
-        let mut lines = vec![format!("error: {e}")];
-        let mut src = e.source();
-        while let Some(s) = src {
-            lines.push(format!("  caused by: {s}"));
-            src = s.source();
+        let lines = app::report_lines(e);
+        let text = lines.join("\n");
+        for s in std::iter::successors(e.source(), |&s| s.source()) {
+            assert!(text.contains(&s.to_string()), "{s} is not printed:\n{text}");
+        }
+        for pair in lines.windows(2) {
+            let below = pair[1].trim_start_matches("  caused by: ");
+            assert!(!pair[0].contains(below), "repeated:\n{text}");
         }
         lines
     }
@@ -244,12 +250,11 @@ fn an_unreadable_input_of_a_scenario_keeps_its_cause_chain() {
             && lines[0].contains("current.nc"),
         "{text}"
     );
-    assert!(lines.len() >= 3, "{text}");
     let forcing = std::iter::successors(e.source(), |&s| s.source())
         .find_map(|s| s.downcast_ref::<ForcingError>())
         .unwrap_or_else(|| panic!("no ForcingError in\n{text}"));
     assert!(matches!(forcing, ForcingError::Open { .. }), "{forcing:?}");
-    assert!(lines[1].contains(&forcing.to_string()), "{text}");
+    assert!(text.contains(&forcing.to_string()), "{text}");
     let io = root(&e)
         .downcast_ref::<std::io::Error>()
         .unwrap_or_else(|| panic!("the chain does not end in the I/O error:\n{text}"));

@@ -359,3 +359,22 @@ fn swath_geometry_is_checked_with_its_key() {
     let s = Scenario::from_toml_str(&toml::to_string(&doc).unwrap(), "t.toml").unwrap();
     assert_eq!(s.sensing.footprint().rows_per_sensor(), 5);
 }
+
+/// A swath whose geometry is taken away after loading, as code building a `Scenario`
+/// might: `validate` names the key, and `footprint()` stops rather than reading it as
+/// another sensor.
+#[test]
+fn a_swath_built_in_code_without_its_geometry_is_not_read_as_a_point() {
+    let mut s = Scenario::from_toml_str(&paper_text(), "paper.toml").unwrap();
+    s.sensing.model = spillsense::sensing::SensorModel::Swath;
+    s.sensing.swath_m = Some(100.0);
+    let e = s.validate().unwrap_err().to_string();
+    assert!(e.contains("sensing.swath_samples"), "{e}");
+    let footprint = std::panic::AssertUnwindSafe(|| s.sensing.footprint());
+    let panicked = std::panic::catch_unwind(footprint).unwrap_err();
+    let msg = panicked
+        .downcast_ref::<String>()
+        .cloned()
+        .unwrap_or_default();
+    assert!(msg.contains("sensing.swath_samples"), "{msg}");
+}

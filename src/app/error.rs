@@ -8,7 +8,8 @@ use crate::simulation::{SimulationError, StrategyError};
 
 /// Everything a command can fail with; each says what and where. A variant built from
 /// another error keeps it as its [`std::error::Error::source`] (or, when it adds
-/// nothing, shows it as it is), so `main` prints the chain of causes under it.
+/// nothing, shows it as it is), so `main` prints the chain of causes under it
+/// ([`report_lines`]).
 #[derive(Debug, thiserror::Error)]
 pub enum AppError {
     #[error(transparent)]
@@ -112,5 +113,99 @@ impl AppError {
             path: path.to_path_buf(),
             source,
         }
+    }
+}
+
+/// The lines `main` prints for `e`: `error: {e}`, then `  caused by: {s}` for each
+/// [`std::error::Error::source`] `s` down the chain, leaving out a cause whose text its
+/// parent's message already shows.
+///
+/// Many wrappers here put their source in their own message (`"{path}: {source}"`), so
+/// that a single line names the whole cause; printing that source again under it would
+/// show the same text two or three times. A cause the parent does not quote is printed,
+/// and the walk goes on below a left-out cause, so no text of the chain is lost.
+pub fn report_lines(e: &(dyn std::error::Error + 'static)) -> Vec<String> {
+    let mut lines = vec![format!("error: {e}")];
+    let mut parent = e.to_string();
+    let mut src = e.source();
+    while let Some(s) = src {
+        let text = s.to_string();
+        if !parent.contains(&text) {
+            lines.push(format!("  caused by: {text}"));
+        }
+        parent = text;
+        src = s.source();
+    }
+    lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A wrapper that quotes its source (`"{label}: {source}"`) or does not.
+    #[derive(Debug, thiserror::Error)]
+    enum Layer {
+        #[error("{label}: {source}")]
+        Quoting {
+            label: &'static str,
+            source: Box<dyn std::error::Error + 'static>,
+        },
+        #[error("{label}")]
+        Silent {
+            label: &'static str,
+            source: Box<dyn std::error::Error + 'static>,
+        },
+    }
+
+    fn io() -> Box<dyn std::error::Error + 'static> {
+        Box::new(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            "no such file",
+        ))
+    }
+
+    #[test]
+    fn a_chain_that_quotes_each_cause_prints_it_once() {
+        // Three layers, each quoting the one below (a sweep run's seed, the strategy,
+        // the I/O error): one line holds all, and nothing is repeated under it.
+        let e = Layer::Quoting {
+            label: "adaptive seed 3",
+            source: Box::new(Layer::Quoting {
+                label: "adaptive",
+                source: io(),
+            }),
+        };
+        let lines = report_lines(&e);
+        assert_eq!(lines, ["error: adaptive seed 3: adaptive: no such file"]);
+    }
+
+    #[test]
+    fn a_cause_the_parent_does_not_quote_is_printed() {
+        // The middle layer keeps its source silent: its cause gets a line, and a
+        // quoting layer above the silent one adds none for it.
+        let e = Layer::Quoting {
+            label: "sweep",
+            source: Box::new(Layer::Silent {
+                label: "writing runs.csv",
+                source: io(),
+            }),
+        };
+        let lines = report_lines(&e);
+        assert_eq!(
+            lines,
+            [
+                "error: sweep: writing runs.csv",
+                "  caused by: no such file"
+            ]
+        );
+        let silent_top = Layer::Silent {
+            label: "writing runs.csv",
+            source: io(),
+        };
+        assert_eq!(
+            report_lines(&silent_top),
+            ["error: writing runs.csv", "  caused by: no such file"]
+        );
     }
 }

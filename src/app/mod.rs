@@ -32,7 +32,7 @@ pub use compare::{
     build_strategy, compare, finished_report, run_one, summary_table, summary_table_of,
     write_outputs, StrategyRun, SummaryDoc, FRAME,
 };
-pub use error::{AppError, WriteError};
+pub use error::{report_lines, AppError, WriteError};
 pub use estimates::{
     run_geo, run_geo_report, write_estimates, write_estimates_created, EstimateRecorder,
 };

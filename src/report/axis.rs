@@ -237,3 +237,36 @@ pub fn draw_frame<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// An x-axis title centred on `centre_x` with its top at `top` (below the tick labels).
+pub fn x_title(text: &str, centre_x: i32, top: i32) -> Label {
+    Label::place(
+        text,
+        TITLE_SIZE,
+        Role::AxisTitle,
+        false,
+        Align::Centre,
+        centre_x,
+        Align::Start,
+        top,
+    )
+}
+
+/// A y-axis title reading upwards, its left at `x0`, centred on `plot`, shrunk until
+/// it is no longer than the plot is high.
+pub fn upward_title(text: &str, x0: i32, plot: Rect) -> Label {
+    let mut s = TITLE_SIZE;
+    while s > 9.0 && text_width(text, s) > plot.height() {
+        s -= 1.0;
+    }
+    Label::place(
+        text,
+        s,
+        Role::AxisTitle,
+        true,
+        Align::Start,
+        x0,
+        Align::Centre,
+        (plot.y0 + plot.y1) / 2,
+    )
+}

@@ -89,12 +89,7 @@ impl BoxPlot {
     fn geometry(&self) -> Geometry {
         let (w, h) = (WIDTH as i32, self.height() as i32);
         let mut labels = Vec::new();
-        let mut top = PAD;
-        if !self.title.is_empty() {
-            let t = layout::title(&self.title, TITLE_PX, w / 2, w - 2 * PAD, top);
-            top = t.bbox.y1 + 10;
-            labels.push(t);
-        }
+        let top = layout::title_row(&mut labels, &self.title, TITLE_PX, (w, PAD), PAD, 10);
         let all: Vec<f64> = self
             .rows
             .iter()
@@ -157,14 +152,9 @@ impl BoxPlot {
             plot.y1,
             0,
         ));
-        labels.push(Label::place(
+        labels.push(axis::x_title(
             &x.ticks.title(&self.x_title),
-            TITLE_SIZE,
-            Role::AxisTitle,
-            false,
-            Align::Centre,
             (plot.x0 + plot.x1) / 2,
-            Align::Start,
             plot.y1 + TICK + TICK_GAP + line_height(TICK_SIZE) + 6,
         ));
         let layout = Layout {

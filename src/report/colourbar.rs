@@ -3,9 +3,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP};
+use super::axis::{self, upward_title, Axis, Scale, Side, TICK, TICK_GAP};
 use super::layout::{line_height, Label, Rect};
-use super::lines::upward_title;
 use super::ticks::{self, Ticks};
 
 /// Colour of values that have none (non-finite, or ≤ 0 on a log scale).

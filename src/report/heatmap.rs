@@ -12,8 +12,7 @@ use plotters::prelude::*;
 use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP, TICK_SIZE, TITLE_SIZE};
 use super::colourbar::{self, Bar, ColourScale};
 use super::figure::{self, Canvas, Drawn, Figure};
-use super::layout::{self, legend_rows, line_height, Align, Label, Layout, Legend, Rect, Role};
-use super::lines::upward_title;
+use super::layout::{self, legend_rows, line_height, Layout, Legend, Rect, Role};
 use crate::grid::Grid;
 
 /// A path drawn over the map, in metres.
@@ -132,12 +131,7 @@ impl FieldPlot<'_> {
     fn geometry(&self) -> Geometry {
         let (w, h) = (self.size.0 as i32, self.size.1 as i32);
         let mut labels = Vec::new();
-        let mut top = PAD;
-        if !self.title.is_empty() {
-            let t = layout::title(&self.title, TITLE_PX, w / 2, w - 2 * PAD, top);
-            top = t.bbox.y1 + 6;
-            labels.push(t);
-        }
+        let mut top = layout::title_row(&mut labels, &self.title, TITLE_PX, (w, PAD), PAD, 6);
         let entries: Vec<(String, RGBColor)> = self
             .overlays
             .iter()
@@ -211,15 +205,10 @@ impl FieldPlot<'_> {
             plot.x0,
             1,
         ));
-        labels.push(upward_title(&y.ticks.title(&self.y_title), PAD, plot));
-        labels.push(Label::place(
+        labels.push(axis::upward_title(&y.ticks.title(&self.y_title), PAD, plot));
+        labels.push(axis::x_title(
             &x.ticks.title(&self.x_title),
-            TITLE_SIZE,
-            Role::AxisTitle,
-            false,
-            Align::Centre,
             (plot.x0 + plot.x1) / 2,
-            Align::Start,
             plot.y1 + TICK + TICK_GAP + tick_h + 6,
         ));
         labels.extend(bar.labels.iter().cloned());
@@ -229,11 +218,7 @@ impl FieldPlot<'_> {
             labels,
             plots: vec![plot],
             bars: vec![bar.rect],
-            legends: if legend.labels.is_empty() {
-                Vec::new()
-            } else {
-                vec![legend.bbox]
-            },
+            legends: legend.boxes(),
         };
         Geometry {
             layout,

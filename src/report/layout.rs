@@ -246,6 +246,17 @@ pub struct Legend {
     pub bbox: Rect,
 }
 
+impl Legend {
+    /// The legend's box for [`Layout::legends`]: none when it has no entries.
+    pub fn boxes(&self) -> Vec<Rect> {
+        if self.labels.is_empty() {
+            Vec::new()
+        } else {
+            vec![self.bbox]
+        }
+    }
+}
+
 /// Lay out legend entries `(text, colour)` in rows no wider than `width`, centred on
 /// `centre_x`, the first row's top at `top`.
 pub fn legend_rows(
@@ -377,4 +388,24 @@ pub fn title(text: &str, size: f64, centre_x: i32, width: i32, top: i32) -> Labe
         Align::Start,
         top,
     )
+}
+
+/// A figure's title row: `text` ([`title`], at `size`) centred on a canvas `width` px
+/// wide within margins of `pad`, its top at `top`, pushed onto `labels`. Returns where
+/// what comes below starts: `gap` px under the title, or `top` without one.
+pub fn title_row(
+    labels: &mut Vec<Label>,
+    text: &str,
+    size: f64,
+    (width, pad): (i32, i32),
+    top: i32,
+    gap: i32,
+) -> i32 {
+    if text.is_empty() {
+        return top;
+    }
+    let t = title(text, size, width / 2, width - 2 * pad, top);
+    let below = t.bbox.y1 + gap;
+    labels.push(t);
+    below
 }

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 
 use super::axis::{self, Axis, Scale, Side, TICK, TICK_GAP, TICK_SIZE, TITLE_SIZE};
 use super::figure::{self, Canvas, Drawn, Figure};
-use super::layout::{self, legend_rows, line_height, Align, Label, Layout, Legend, Rect, Role};
+use super::layout::{self, legend_rows, line_height, Layout, Legend, Rect, Role};
 use super::ticks;
 
 pub struct Series<'a> {
@@ -124,12 +124,7 @@ impl LineChart<'_> {
     fn geometry(&self) -> Geometry {
         let (w, h) = (WIDTH as i32, self.height() as i32);
         let mut labels = Vec::new();
-        let mut top = PAD;
-        if !self.title.is_empty() {
-            let t = layout::title(&self.title, TITLE_PX, w / 2, w - 2 * PAD, top);
-            top = t.bbox.y1 + 6;
-            labels.push(t);
-        }
+        let mut top = layout::title_row(&mut labels, &self.title, TITLE_PX, (w, PAD), PAD, 6);
         let legend = legend_rows(&self.entries(), None, LEGEND_PX, w / 2, w - 2 * PAD, top);
         if !legend.labels.is_empty() {
             top = legend.bbox.y1 + 8;
@@ -203,21 +198,16 @@ impl LineChart<'_> {
                 g.plot.y1,
                 2 * i + 1,
             ));
-            labels.push(upward_title(&g.y.ticks.title(&p.y_label), PAD, g.plot));
+            labels.push(axis::upward_title(
+                &g.y.ticks.title(&p.y_label),
+                PAD,
+                g.plot,
+            ));
         }
         if let Some(last) = panels.last() {
             let x_title = panels[0].x.ticks.title(&self.x_label);
             let centre = (last.plot.x0 + last.plot.x1) / 2;
-            labels.push(Label::place(
-                &x_title,
-                TITLE_SIZE,
-                Role::AxisTitle,
-                false,
-                Align::Centre,
-                centre,
-                Align::Start,
-                x_title_top,
-            ));
+            labels.push(axis::x_title(&x_title, centre, x_title_top));
         }
         let layout = Layout {
             width: WIDTH,
@@ -225,11 +215,7 @@ impl LineChart<'_> {
             labels,
             plots: panels.iter().map(|p| p.plot).collect(),
             bars: Vec::new(),
-            legends: if legend.labels.is_empty() {
-                Vec::new()
-            } else {
-                vec![legend.bbox]
-            },
+            legends: legend.boxes(),
         };
         Geometry {
             layout,
@@ -237,25 +223,6 @@ impl LineChart<'_> {
             legend,
         }
     }
-}
-
-/// A y-axis title reading upwards, its left at `x0`, centred on `plot`, shrunk until
-/// it is no longer than the plot is high.
-pub fn upward_title(text: &str, x0: i32, plot: Rect) -> Label {
-    let mut s = TITLE_SIZE;
-    while s > 9.0 && layout::text_width(text, s) > plot.height() {
-        s -= 1.0;
-    }
-    Label::place(
-        text,
-        s,
-        Role::AxisTitle,
-        true,
-        Align::Start,
-        x0,
-        Align::Centre,
-        (plot.y0 + plot.y1) / 2,
-    )
 }
 
 impl Figure for LineChart<'_> {

@@ -229,8 +229,17 @@ pub struct SensingSpec {
 }
 
 impl SensingSpec {
-    /// What one sample reads. A swath without its geometry is refused when the
-    /// scenario loads (`check_sensing`); here it reads as a point.
+    /// What one sample reads.
+    ///
+    /// # Panics
+    /// On `model = "swath"` without `swath_m` and `swath_samples`. [`Scenario::load`]
+    /// and [`Scenario::validate`] refuse such a scenario naming the key, so only one
+    /// built in code and never validated reaches this; it is stopped rather than read
+    /// as another sensor.
+    ///
+    /// [`Scenario::load`]: crate::scenario::Scenario::load
+    /// [`Scenario::validate`]: crate::scenario::Scenario::validate
+    #[track_caller]
     pub fn footprint(&self) -> Footprint {
         match (self.model, self.swath_m, self.swath_samples) {
             (SensorModel::FourRow, ..) => Footprint::FourRow,
@@ -238,7 +247,10 @@ impl SensingSpec {
             (SensorModel::Swath, Some(width_m), Some(samples)) => {
                 Footprint::Swath { width_m, samples }
             }
-            (SensorModel::Swath, ..) => Footprint::Point,
+            (SensorModel::Swath, w, k) => panic!(
+                "sensing.model = \"swath\" needs sensing.swath_m and sensing.swath_samples \
+                 (given: {w:?}, {k:?}); Scenario::load refuses a file without them"
+            ),
         }
     }
 }

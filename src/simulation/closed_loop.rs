@@ -27,7 +27,7 @@ use crate::grid::Grid;
 use crate::planning::PlanStatus;
 use crate::process::{spin_up, Operators, ProcessModel, ProcessStepper};
 use crate::scenario::Scenario;
-use crate::sensing::MeasurementMatrix;
+use crate::sensing::{Footprint, MeasurementMatrix};
 use crate::vehicle::{step_rk4, Reference, UavParams, UavState};
 
 #[derive(Debug, thiserror::Error)]
@@ -68,13 +68,13 @@ pub fn run(
     let mut truth = Truth::new(s);
     let mut fleet = Fleet::new(s, strategy)?;
     let mut sensor = Sensor::new(s, truth.model.grid, opts);
-    let rows = fleet.q.len() * s.sensing.footprint().rows_per_sensor();
+    let rows = fleet.q.len() * sensor.footprint.rows_per_sensor();
     let observer_model = match s.observer.forecast {
         Some(_) => s.observer_model(),
         None => truth.model.clone(),
     };
     let mut asm = Assimilator::new(s, observer_model, rows);
-    asm.start(sensor.measure(&fleet.q, &fleet.velocities(), &truth.c));
+    asm.start(sensor.measure(&fleet.q, &fleet.v, &truth.c));
     let mut rec = Recorder::new(s, &truth, &fleet);
     let info = RunInfo {
         strategy: name.clone(),
@@ -93,9 +93,8 @@ pub fn run(
     for k in 0..rec.steps {
         let t = k as f64 * dt;
         if k % quad_every == 0 {
-            let v = fleet.velocities();
-            let fp = s.sensing.footprint();
-            let cm = MeasurementMatrix::moving(&truth.model.grid, fp, &fleet.q, Some(&v), None);
+            let (grid, fp) = (&truth.model.grid, sensor.footprint);
+            let cm = MeasurementMatrix::moving(grid, fp, &fleet.q, Some(&fleet.v), None);
             asm.push_past(t, cm);
         }
         if k % tick_every == 0 {
@@ -119,7 +118,7 @@ pub fn run(
                 uav,
                 t,
             })?;
-        asm.step(sensor.measure(&fleet.q, &fleet.velocities(), &truth.c))
+        asm.step(sensor.measure(&fleet.q, &fleet.v, &truth.c))
             .map_err(|source| SimulationError::Observer {
                 strategy: name.clone(),
                 source,
@@ -181,8 +180,11 @@ struct Fleet {
     uavs: Vec<UavState>,
     params: Vec<UavParams>,
     refs: Vec<Arc<dyn Reference>>,
-    /// Sensor positions now.
+    /// Sensor positions now (m).
     q: Vec<[f64; 2]>,
+    /// Sensor velocities now, `ṙ_i` (m s⁻¹; zero for fixed sensors): a swath reads
+    /// across them.
+    v: Vec<[f64; 2]>,
     /// Whether a force or speed limit bound since the last record.
     limit_hit: bool,
 }
@@ -210,25 +212,26 @@ impl Fleet {
             params,
             refs,
             q: Vec::new(),
+            v: Vec::new(),
             limit_hit: false,
         };
-        f.q = f.positions();
+        match &f.motion {
+            Motion::Fixed(p) => {
+                f.q = p.clone();
+                f.v = vec![[0.0; 2]; p.len()];
+            }
+            Motion::Tracking => f.refresh(),
+        }
         Ok(f)
     }
 
-    fn positions(&self) -> Vec<[f64; 2]> {
-        match &self.motion {
-            Motion::Fixed(p) => p.clone(),
-            Motion::Tracking => self.uavs.iter().map(|u| u.q).collect(),
-        }
-    }
-
-    /// The sensors' velocities `ṙ_i` (m s⁻¹; zero for fixed sensors): a swath reads
-    /// across them.
-    fn velocities(&self) -> Vec<[f64; 2]> {
-        match &self.motion {
-            Motion::Fixed(p) => vec![[0.0; 2]; p.len()],
-            Motion::Tracking => self.uavs.iter().map(|u| u.r).collect(),
+    /// `q` and `v` from the UAVs' states, in place (fixed sensors keep theirs).
+    fn refresh(&mut self) {
+        if matches!(self.motion, Motion::Tracking) {
+            self.q.clear();
+            self.q.extend(self.uavs.iter().map(|u| u.q));
+            self.v.clear();
+            self.v.extend(self.uavs.iter().map(|u| u.r));
         }
     }
 
@@ -260,7 +263,7 @@ impl Fleet {
             summary.limit_steps += 1;
         }
         self.limit_hit |= hit;
-        self.q = self.positions();
+        self.refresh();
         Ok(())
     }
 }
@@ -269,6 +272,8 @@ impl Fleet {
 struct Sensor<'a> {
     s: &'a Scenario,
     grid: Grid,
+    /// What one sample reads (`sensing.model`), fixed for the run.
+    footprint: Footprint,
     rng: ChaCha8Rng,
 }
 
@@ -281,6 +286,7 @@ impl<'a> Sensor<'a> {
         Self {
             s,
             grid,
+            footprint: s.sensing.footprint(),
             rng: ChaCha8Rng::seed_from_u64(seed),
         }
     }
@@ -292,7 +298,7 @@ impl<'a> Sensor<'a> {
         let active: Vec<bool> = (0..q.len())
             .map(|_| !(sen.dropout > 0.0 && rng.random::<f64>() < sen.dropout))
             .collect();
-        let cm = MeasurementMatrix::moving(&self.grid, sen.footprint(), q, Some(v), Some(&active));
+        let cm = MeasurementMatrix::moving(&self.grid, self.footprint, q, Some(v), Some(&active));
         let mut y = vec![0.0; cm.nrows()];
         cm.apply(c, &mut y);
         if sen.noise_std > 0.0 || sen.noise_relative > 0.0 {
