@@ -53,6 +53,24 @@ impl Footprint {
             Footprint::Swath { samples, .. } => samples,
         }
     }
+
+    /// The largest Chebyshev distance, in nodes of spacing `h` (m), between two nodes
+    /// that one sample reads together: `FourRow` and `Point` read the corners of one
+    /// cell (1); a swath `width_m` wide reads from `q − (w/2) n` to `q + (w/2) n`, whose
+    /// cells' corners lie up to `⌈w/h⌉ + 1` apart along the axis nearer to the line
+    /// (its extent there is `w max(|n_x|, |n_y|) ≤ w`).
+    ///
+    /// The localized `P₃` must store every pair this far apart: `S = C P₃ Cᵀ + R` of
+    /// one sample is made of them, and a box narrower than the sample drops part of
+    /// `S` (`scenario::validate`'s check of `observer.localization_radius`).
+    pub fn reach_nodes(self, h: f64) -> usize {
+        match self {
+            Footprint::FourRow | Footprint::Point => 1,
+            // w/h is a ratio of lengths in metres; the relative 1e-12 keeps an exact
+            // multiple (200 m / 50 m) from rounding up a node through its last bit.
+            Footprint::Swath { width_m, .. } => (width_m / h * (1.0 - 1e-12)).ceil() as usize + 1,
+        }
+    }
 }
 
 /// Below this speed (m s⁻¹) a UAV has no heading of its own; a swath then reads across

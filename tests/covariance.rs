@@ -38,14 +38,25 @@ fn run_observer(
     p3: Box<dyn Covariance>,
     steps: usize,
 ) -> (Mat<f64>, Vec<f64>, Vec<f64>) {
+    run_sensor(model, p3, steps, Footprint::FourRow).unwrap()
+}
+
+/// [`run_observer`] with the sensor `fp`; the observer's error as text.
+fn run_sensor(
+    model: &ProcessModel,
+    p3: Box<dyn Covariance>,
+    steps: usize,
+    fp: Footprint,
+) -> Result<(Mat<f64>, Vec<f64>, Vec<f64>), String> {
     let s = Scenario::paper();
     let theta = s.theta();
     let n = model.n_states();
     let dt = 0.1;
-    let mut obs = AdaptiveObserver::with_covariance(&s.observer, p3, theta.len(), 8, 0.0);
+    let m = 2 * fp.rows_per_sensor();
+    let mut obs = AdaptiveObserver::with_covariance(&s.observer, p3, theta.len(), m, 0.0);
     let mut c = vec![0.0; n];
-    let mut y0 = vec![0.0; 8];
-    let mut y1 = vec![0.0; 8];
+    let mut y0 = vec![0.0; m];
+    let mut y1 = vec![0.0; m];
     let ext = model.grid.extent();
     let q_at = |t: f64| -> Vec<[f64; 2]> {
         // Two UAVs circling the domain centre at 1/4 and 1/3 of its size.
@@ -68,16 +79,16 @@ fn run_observer(
         let t = k as f64 * dt;
         model.update(t + 0.5 * dt, &mut om);
         model.update(t + dt, &mut o1);
-        let c0 = MeasurementMatrix::new(&model.grid, Footprint::FourRow, &q_at(t), None);
-        let c1 = MeasurementMatrix::new(&model.grid, Footprint::FourRow, &q_at(t + dt), None);
+        let c0 = MeasurementMatrix::new(&model.grid, fp, &q_at(t), None);
+        let c1 = MeasurementMatrix::new(&model.grid, fp, &q_at(t + dt), None);
         c0.apply(&c, &mut y0);
         rk.step([&o0, &om, &o1], &mut c, &theta, dt);
         c1.apply(&c, &mut y1);
         obs.step([&o0, &om, &o1], dt, (&c0, &y0), (&c1, &y1))
-            .unwrap();
+            .map_err(|e| e.to_string())?;
         std::mem::swap(&mut o0, &mut o1);
     }
-    (obs.p3.to_dense(), obs.theta_hat.clone(), obs.z_hat.clone())
+    Ok((obs.p3.to_dense(), obs.theta_hat.clone(), obs.z_hat.clone()))
 }
 
 #[test]
@@ -141,6 +152,42 @@ fn widening_the_radius_converges_to_the_dense_covariance() {
         prev = dp;
     }
     assert!(prev <= 1e-10, "L = 18 covers 19 × 19: {prev:e}");
+}
+
+#[test]
+fn a_box_as_wide_as_the_swath_keeps_p3_definite_and_a_narrower_one_does_not() {
+    // 19 × 19 (h = 25 m), two UAVs with a 100 m, 5-reading swath for 60 s: one sample
+    // reads nodes up to ⌈100/25⌉ + 1 = 5 apart (`Footprint::reach_nodes`). With the
+    // radius at that reach the localized P₃ stays positive definite (its smallest
+    // eigenvalue, computed densely, > 0) and θ̂ stays within 1e-4 relative of the dense
+    // reference (measured 7.5e-6; the truncation of the far pairs is what differs).
+    // One node narrower, the pairs of the swath's outer readings are dropped from S and
+    // the observer stops on a P₃ that lost definiteness: the reason
+    // `observer.localization_radius` is checked against the sensor at load.
+    let s = Scenario::load(std::path::Path::new("scenarios/variant_large_grid.toml")).unwrap();
+    let model = s.process_model();
+    let g = model.grid;
+    let p0 = s.observer.p3_initial;
+    let fp = Footprint::Swath {
+        width_m: 100.0,
+        samples: 5,
+    };
+    let reach = fp.reach_nodes(g.h);
+    assert_eq!(reach, 5);
+    let steps = 600;
+    let dense = Box::new(DenseCovariance::new(g.n_states(), p0));
+    let (_, thd, _) = run_sensor(&model, dense, steps, fp).unwrap();
+    let wide = Box::new(LocalizedCovariance::new(&g, reach, p0));
+    let (pl, thl, _) = run_sensor(&model, wide, steps, fp).unwrap();
+    let lmin = pl.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()[0];
+    assert!(lmin > 0.0, "L = {reach}: λ_min(P₃) = {lmin:e}");
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let dth: Vec<f64> = thd.iter().zip(&thl).map(|(a, b)| a - b).collect();
+    let rel = norm(&dth) / norm(&thd);
+    assert!(rel <= 1e-4, "L = {reach}: |Δθ̂|/|θ̂| = {rel:e}");
+    let narrow = Box::new(LocalizedCovariance::new(&g, reach - 1, p0));
+    let e = run_sensor(&model, narrow, steps, fp).unwrap_err();
+    assert!(e.contains("positive definite"), "L = {}: {e}", reach - 1);
 }
 
 fn closed_loop(path: &str, cov: CovarianceChoice, k: StrategyKind, t_end: f64) -> (f64, f64) {

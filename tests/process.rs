@@ -211,6 +211,73 @@ fn a_swath_reads_a_linear_field_exactly_across_the_track() {
     assert!(cm.rows[5..].iter().all(|r| r.len == 0));
 }
 
+/// The largest Chebyshev distance (in nodes) between two nodes that one sample's rows
+/// touch, by enumerating the rows.
+fn sample_reach(grid: &Grid, fp: Footprint, q: [f64; 2], v: [f64; 2]) -> usize {
+    let nodes: Vec<(usize, usize)> = spillsense::sensing::moving_rows(grid, fp, Some(q), v)
+        .iter()
+        .flat_map(|r| r.iter().map(|(j, _)| grid.node_of(j)).collect::<Vec<_>>())
+        .collect();
+    let mut reach = 0;
+    for a in &nodes {
+        for b in &nodes {
+            reach = reach.max(a.0.abs_diff(b.0)).max(a.1.abs_diff(b.1));
+        }
+    }
+    reach
+}
+
+#[test]
+fn a_samples_reach_in_nodes_is_what_its_rows_touch() {
+    // `Footprint::reach_nodes` against the rows themselves: over 4000 positions and
+    // headings (a fixed-seed generator) no sample touches two nodes further apart than
+    // the stated reach, and the reach is attained. Integer counts: no tolerance.
+    use rand::{Rng, SeedableRng};
+    let grid = Grid::new(40, 40, 50.0);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let cases = [
+        (Footprint::FourRow, 1),
+        (Footprint::Point, 1),
+        // 200 m = 4 h: ⌈4⌉ + 1 (the response's scanner).
+        (
+            Footprint::Swath {
+                width_m: 200.0,
+                samples: 5,
+            },
+            5,
+        ),
+        (
+            Footprint::Swath {
+                width_m: 150.0,
+                samples: 4,
+            },
+            4,
+        ),
+        (
+            Footprint::Swath {
+                width_m: 30.0,
+                samples: 2,
+            },
+            2,
+        ),
+    ];
+    for (fp, expect) in cases {
+        assert_eq!(fp.reach_nodes(grid.h), expect, "{fp:?}");
+        let mut seen = 0;
+        for _ in 0..4000 {
+            let q = [
+                rng.random_range(400.0..1600.0),
+                rng.random_range(400.0..1600.0),
+            ];
+            let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let r = sample_reach(&grid, fp, q, [a.cos(), a.sin()]);
+            assert!(r <= expect, "{fp:?} at {q:?}, heading {a}: {r} > {expect}");
+            seen = seen.max(r);
+        }
+        assert_eq!(seen, expect, "{fp:?}: the reach is attained");
+    }
+}
+
 #[test]
 fn b_and_c_match_hand_computed_entries() {
     let grid = Grid::new(9, 9, 50.0);

@@ -378,3 +378,31 @@ fn a_swath_built_in_code_without_its_geometry_is_not_read_as_a_point() {
         .unwrap_or_default();
     assert!(msg.contains("sensing.swath_samples"), "{msg}");
 }
+
+#[test]
+fn a_localized_p3_narrower_than_the_swath_is_refused_before_the_run() {
+    // The paper grid (h = 50 m) with a 200 m swath: one sample reads nodes up to
+    // ⌈200/50⌉ + 1 = 5 apart, so a localized P₃ of radius 4 would drop part of S.
+    let swath = |d: &mut toml::Table, radius: i64, covariance: &str| {
+        let s = section(d, "sensing");
+        s.insert("model".into(), "swath".into());
+        s.insert("swath_m".into(), toml::Value::Float(200.0));
+        s.insert("swath_samples".into(), toml::Value::Integer(5));
+        let o = section(d, "observer");
+        o.insert("covariance".into(), covariance.into());
+        o.insert("localization_radius".into(), toml::Value::Integer(radius));
+    };
+    let (k, r) = invalid(|d| swath(d, 4, "localized"));
+    assert_eq!(k, "observer.localization_radius", "{r}");
+    assert!(
+        r.contains("swath_m = 200 m") && r.contains("at least 5"),
+        "{r}"
+    );
+    for (radius, covariance) in [(5, "localized"), (4, "dense")] {
+        let mut doc: toml::Table = toml::from_str(&paper_text()).unwrap();
+        swath(&mut doc, radius, covariance);
+        if let Err(e) = Scenario::from_toml_str(&toml::to_string(&doc).unwrap(), "t.toml") {
+            panic!("radius {radius}, {covariance}: {e}");
+        }
+    }
+}

@@ -69,7 +69,7 @@ impl LocalizedCovariance {
     /// can use: `max(N_x, N_y) − 1`).
     pub fn new(grid: &Grid, radius: usize, p0: f64) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
-        let radius = radius.max(1).min(nx.max(ny).saturating_sub(1).max(1));
+        let radius = Self::radius_on(grid, radius);
         let r = (2 * radius + 1).pow(2);
         let n = nx * ny;
         let mut data = vec![0.0; n * r];
@@ -88,6 +88,14 @@ impl LocalizedCovariance {
             support: Vec::new(),
             marked: vec![false; n],
         }
+    }
+
+    /// The radius `L` that [`Self::new`] uses for `radius` on `grid`: at least 1, at
+    /// most `max(N_x, N_y) − 1` (which already stores every pair).
+    pub fn radius_on(grid: &Grid, radius: usize) -> usize {
+        radius
+            .max(1)
+            .min(grid.nx.max(grid.ny).saturating_sub(1).max(1))
     }
 
     /// The radius `L` in use.

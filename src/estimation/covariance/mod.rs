@@ -52,6 +52,17 @@ pub enum CovarianceChoice {
     Localized,
 }
 
+impl CovarianceChoice {
+    /// Whether this choice takes the localized `P₃` on a grid of `n` states.
+    pub fn is_localized(self, n: usize) -> bool {
+        match self {
+            CovarianceChoice::Dense => false,
+            CovarianceChoice::Localized => true,
+            CovarianceChoice::Auto => n > AUTO_DENSE_MAX_STATES,
+        }
+    }
+}
+
 /// What the adaptive observer needs of `P₃`. Every method is deterministic: the same
 /// inputs give the same bits, whatever the thread count.
 pub trait Covariance: Send + Sync {
@@ -106,12 +117,7 @@ impl Clone for Box<dyn Covariance> {
 /// The representation `choice` selects on `grid`, with `P₃(0) = p0 I`.
 pub fn build(choice: CovarianceChoice, radius: usize, grid: &Grid, p0: f64) -> Box<dyn Covariance> {
     let n = grid.n_states();
-    let localized = match choice {
-        CovarianceChoice::Dense => false,
-        CovarianceChoice::Localized => true,
-        CovarianceChoice::Auto => n > AUTO_DENSE_MAX_STATES,
-    };
-    if localized {
+    if choice.is_localized(n) {
         Box::new(LocalizedCovariance::new(grid, radius, p0))
     } else {
         Box::new(DenseCovariance::new(n, p0))

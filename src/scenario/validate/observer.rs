@@ -143,6 +143,7 @@ impl Scenario {
             ));
         }
         self.check_p3_conditioning()?;
+        self.check_localization()?;
         if let Some(t) = o.leak_start {
             // The forcing (current, tracks) is read and checked over [t_start, t_end].
             if t < self.process.t_start - 1e-9 {
@@ -197,6 +198,49 @@ impl Scenario {
             )?;
         }
         Ok(())
+    }
+
+    /// A localized `P₃` stores every pair of nodes that one sample reads together:
+    /// `observer.localization_radius ≥` [`crate::sensing::Footprint::reach_nodes`].
+    ///
+    /// `S = C P₃ Cᵀ + R` of one sample is made of those pairs. With a box narrower than
+    /// the sample, the pairs of its outer readings are read as zero, `S` and the gain
+    /// are not those of any covariance, and `P₃` loses definiteness. Measured on the
+    /// 19 × 19 grid with a 100 m swath (`reach` 5 at h = 25 m): the radius 1–4 stopped
+    /// within 45 s, 5–8 stayed definite to 60 s. On `response_5km_swath.toml`
+    /// (`reach` 5) the default 4 went negative at t = 1350 s; 6 ran to the end.
+    fn check_localization(&self) -> Checked {
+        let o = &self.observer;
+        let grid = self.grid();
+        if !o.covariance.is_localized(grid.n_states()) {
+            return Ok(());
+        }
+        let fp = self.sensing.footprint();
+        let reach = fp.reach_nodes(grid.h);
+        let l = crate::estimation::covariance::LocalizedCovariance::radius_on(
+            &grid,
+            o.localization_radius,
+        );
+        if l >= reach || l + 1 >= grid.nx.max(grid.ny) {
+            return Ok(());
+        }
+        let why = match fp {
+            crate::sensing::Footprint::Swath { width_m, .. } => format!(
+                "one swath sample (sensing.swath_m = {} m on h = {} m) reads nodes up to \
+                 ⌈swath_m / h⌉ + 1 = {reach} apart",
+                num(width_m),
+                num(grid.h)
+            ),
+            _ => format!("one sample reads nodes up to {reach} apart"),
+        };
+        Err(FieldError::new(
+            "observer.localization_radius",
+            format!(
+                "{l} nodes is narrower than the sensor: {why}, and the localized P₃ must \
+                 hold every pair of them (S = C P₃ Cᵀ + R is made of those pairs; without \
+                 them P₃ loses definiteness). Set it to at least {reach}"
+            ),
+        ))
     }
 
     /// `P₃` stays within [`MAX_P3_TAU_OVER_R`] of `R₃/τ`: with `P₃(0) = p3_initial·I`
