@@ -32,6 +32,8 @@ pub mod current_writer;
 #[cfg(feature = "netcdf")]
 mod nc_out;
 #[cfg(feature = "netcdf")]
+mod netcdf_axes;
+#[cfg(feature = "netcdf")]
 pub mod netcdf_reader;
 
 pub use atomic::temp_path;

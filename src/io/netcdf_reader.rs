@@ -50,10 +50,11 @@ use super::cf_vars::{
     coordinate, read_block, require, time_axis, Names, CURRENT_U, CURRENT_V, LAT, LON, TIME,
     WIND_U, WIND_V,
 };
+use super::netcdf_axes::{coverage, output_axis, output_nodes, output_times, span, unwrap_lon};
 use super::resample::{Block, FillPolicy, MonoAxis, NodeWeights};
 use crate::geo::{wrap180, Epoch, LocalFrame};
 use crate::grid::Grid;
-use crate::process::{Axis, GriddedFlow};
+use crate::process::GriddedFlow;
 use std::path::{Path, PathBuf};
 
 /// The usual wind drift factor of surface oil (3 % of the 10 m wind).
@@ -168,85 +169,6 @@ pub fn current_extent(path: &Path) -> Result<Extent, ForcingError> {
         lon: span(&unwrap_lon(lon)),
         time_unix: t,
     })
-}
-
-fn unwrap_lon(mut lon: Vec<f64>) -> Vec<f64> {
-    for k in 1..lon.len() {
-        let d = lon[k] - lon[k - 1];
-        if d < -180.0 {
-            lon[k] += 360.0 * ((-d) / 360.0).round();
-        } else if d > 180.0 {
-            lon[k] -= 360.0 * (d / 360.0).round();
-        }
-    }
-    lon
-}
-
-fn span(v: &[f64]) -> (f64, f64) {
-    v.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        })
-}
-
-fn fmt_deg(v: f64) -> String {
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0');
-    s.strip_suffix('.').unwrap_or(s).to_string()
-}
-
-fn coverage(
-    axis: &MonoAxis,
-    need: (f64, f64),
-    what: &str,
-    low: &str,
-    high: &str,
-) -> Option<String> {
-    let (fmin, fmax) = (axis.min(), axis.max());
-    let mut short = vec![];
-    if need.0 < fmin {
-        short.push(format!("{}° short in the {low}", fmt_deg(fmin - need.0)));
-    }
-    if need.1 > fmax {
-        short.push(format!("{}° short in the {high}", fmt_deg(need.1 - fmax)));
-    }
-    (!short.is_empty()).then(|| {
-        format!(
-            "the file's {what} range {}..{} does not cover the scenario's {}..{}: {}",
-            fmt_deg(fmin),
-            fmt_deg(fmax),
-            fmt_deg(need.0),
-            fmt_deg(need.1),
-            short.join(", ")
-        )
-    })
-}
-
-/// The output x or y axis: `0, s, …` up to and including `extent`.
-fn output_axis(extent: f64, s: f64) -> Axis {
-    let len = ((extent / s) - 1e-9).ceil().max(0.0) as usize + 1;
-    Axis {
-        start: 0.0,
-        step: s,
-        len,
-    }
-}
-
-/// The output nodes in `[iy][ix]` order with their lat/lon and Jacobians.
-fn output_nodes(frame: &LocalFrame, x: &Axis, y: &Axis) -> Vec<NodeWeights> {
-    let mut out = Vec::with_capacity(x.len * y.len);
-    for iy in 0..y.len {
-        for ix in 0..x.len {
-            let p = [x.start + ix as f64 * x.step, y.start + iy as f64 * y.step];
-            let (lat, lon) = frame.to_geodetic(p);
-            out.push(NodeWeights {
-                lat,
-                lon,
-                cell: (0, 0.0, 0, 0.0),
-            });
-        }
-    }
-    out
 }
 
 /// One vector variable pair, read over the region and window that are needed.
@@ -413,34 +335,6 @@ fn missing_error(loaded: &Loaded, m: super::resample::MissingAt) -> ForcingError
         lat: m.lat,
         lon: m.lon,
         t: m.t,
-    }
-}
-
-/// The output time axis: the block's steps if regular, else the smallest step.
-fn output_times(times: &[f64]) -> Axis {
-    if times.len() == 1 {
-        return Axis {
-            start: times[0],
-            step: 1.0,
-            len: 1,
-        };
-    }
-    let steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-    let (smin, smax) = span(&steps);
-    let total = times[times.len() - 1] - times[0];
-    if smax - smin <= 1e-6 * smax {
-        Axis {
-            start: times[0],
-            step: total / steps.len() as f64,
-            len: times.len(),
-        }
-    } else {
-        let n = (total / smin - 1e-9).ceil() as usize;
-        Axis {
-            start: times[0],
-            step: total / n as f64,
-            len: n + 1,
-        }
     }
 }
 

@@ -46,6 +46,7 @@ pub use clock::{BootClocks, ClockEvent, ClockSource};
 pub use link::{check, decode, encode, name_of, Link, MavMessage, Signing, Verdict};
 pub use mission::{Step, Upload, UploadOutcome, UploadTimeouts};
 pub use spec::{read_signing_key, Autopilot, CommandMode, Endpoint, LiveSpec, VehicleLink};
+mod oracle;
 mod outputs;
 mod registry;
 mod replan;

@@ -8,24 +8,28 @@
 //! the vehicle booted (`--boot-offset`, default 0). With `[geo].start_time` every
 //! component also sends `SYSTEM_TIME` at 1 Hz (UTC against its boot clock), as
 //! ArduPilot and PX4 do once they have GPS time.
+//!
+//! This file holds the fleet and its time step; what it sends is in [`telemetry`],
+//! what it hears and answers in [`uplink`].
+mod telemetry;
+mod uplink;
+
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 
 use super::autopilot::{MissionReceiver, ReceiverFaults};
 use super::vehicle::SimVehicle;
-use crate::live::link::{check, decode, Link, Signing, Verdict};
+use crate::live::link::{Link, Signing};
 use crate::live::spec::Endpoint;
 use crate::live::transport::{self, Transport};
 use crate::process::{spin_up, ProcessStepper};
 use crate::report::write_atomic;
 use crate::scenario::Scenario;
-use crate::sensing::{sensor_rows, Footprint};
 use crate::vehicle::UavState;
 
 /// Command-line switches of `fly-sim`.
@@ -295,199 +299,9 @@ impl FlySim {
         self.k >= self.steps || self.t() >= self.t_stop
     }
 
-    /// The truth row (every `record_dt`) and every UAV's telemetry at t: position,
-    /// the sensor's reading (with the scenario's noise and dropout), and at 1 Hz the
-    /// heartbeat and `MISSION_CURRENT`.
-    pub fn telemetry(&mut self) {
-        let (k, t) = (self.k, self.t());
-        let boot_ms = |b: f64| ((t + b) * 1000.0).round() as u32;
-        let sensor = self.opts.sensor_component;
-        if k % self.record_every == 0 && t <= self.t_end + 1e-9 {
-            self.truth.push_str(&format!("{t}"));
-            for v in self.theta.iter().chain(&self.c) {
-                self.truth.push_str(&format!(",{v:e}"));
-            }
-            self.truth.push('\n');
-        }
-        let grid = self.model.grid;
-        for i in 0..self.uavs.len() {
-            if is_silent(&self.opts, i, t) {
-                continue;
-            }
-            let u = &self.uavs[i];
-            let ms = boot_ms(self.boot[i]);
-            let (lat, lon) = self.frame.to_geodetic(u.state.q);
-            let en = self.frame.velocity_to_east_north(lat, lon, u.state.r);
-            let out = vec![MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-                time_boot_ms: ms,
-                lat: (lat * 1e7).round() as i32,
-                lon: (lon * 1e7).round() as i32,
-                alt: 50_000,
-                relative_alt: 50_000,
-                vx: (en[1] * 100.0).round() as i16,
-                vy: (en[0] * 100.0).round() as i16,
-                vz: 0,
-                hdg: u16::MAX,
-            })];
-            let dropped = self.dropout > 0.0 && self.rng.random::<f64>() < self.dropout;
-            let row = sensor_rows(&grid, Footprint::Point, Some(u.state.q))[0];
-            let mut y = row.dot(&self.c);
-            if self.noise_std > 0.0 || self.noise_relative > 0.0 {
-                // y = C c (1 + ρ ε₂) + σ ε₁ (`sensing.noise_relative`).
-                let e: f64 = self.rng.sample(StandardNormal);
-                let mut noise = self.noise_std * e;
-                if self.noise_relative > 0.0 {
-                    let e2: f64 = self.rng.sample(StandardNormal);
-                    noise += self.noise_relative * y * e2;
-                }
-                y += noise;
-            }
-            let autopilot = self.live.vehicles[i].component_id;
-            let mut out: Vec<(u8, MavMessage)> = out.into_iter().map(|m| (autopilot, m)).collect();
-            if !dropped && row.len > 0 {
-                let (comp, ms) = match sensor {
-                    Some(c) => (c.component_id, boot_ms(c.boot_offset_s)),
-                    None => (autopilot, ms),
-                };
-                out.push((
-                    comp,
-                    MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
-                        time_boot_ms: ms,
-                        value: y as f32,
-                        name: self.live.vehicles[i].sensor.as_str().into(),
-                    }),
-                ));
-            }
-            if let (true, Some(start)) = (k % self.hb_every == 0, self.start_unix_s) {
-                // SYSTEM_TIME: UTC (µs) against the component's boot clock.
-                let unix_us = ((start + t) * 1e6).round() as u64;
-                let mut clocks = vec![(autopilot, ms)];
-                if let Some(c) = sensor {
-                    clocks.push((c.component_id, boot_ms(c.boot_offset_s)));
-                }
-                for (comp, ms) in clocks {
-                    out.push((
-                        comp,
-                        MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
-                            time_unix_usec: unix_us,
-                            time_boot_ms: ms,
-                        }),
-                    ));
-                }
-            }
-            if k % self.hb_every == 0 {
-                let (mut base_mode, custom_mode) = crate::live::modes::mode_for(
-                    self.autopilot,
-                    MavType::MAV_TYPE_QUADROTOR,
-                    self.live.vehicles[i].command,
-                );
-                if !self.disarmed(i, t) {
-                    base_mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
-                }
-                out.push((
-                    autopilot,
-                    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                        custom_mode,
-                        mavtype: MavType::MAV_TYPE_QUADROTOR,
-                        autopilot: self.autopilot,
-                        base_mode,
-                        system_status: MavState::MAV_STATE_ACTIVE,
-                        mavlink_version: 3,
-                    }),
-                ));
-                out.push((
-                    autopilot,
-                    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-                        seq: (u.current_seq(t) + usize::from(self.opts.ardupilot_home)) as u16,
-                        ..Default::default()
-                    }),
-                ));
-            }
-            for (comp, m) in out {
-                let reading = matches!(m, MavMessage::NAMED_VALUE_FLOAT(_));
-                let (sent0, dropped0) = (self.report.packets_sent, self.report.packets_dropped);
-                self.send_as(i, comp, &m);
-                if reading {
-                    self.report.readings_sent[i] += self.report.packets_sent - sent0;
-                    self.report.readings_dropped[i] += self.report.packets_dropped - dropped0;
-                }
-            }
-        }
-    }
-
     /// Whether UAV `i` is still disarmed on deck at `t` (`arm_at`).
     fn disarmed(&self, i: usize, t: f64) -> bool {
         self.opts.arm_at.iter().any(|&(j, ta)| j == i && t < ta)
-    }
-
-    /// Send one message from UAV `i`'s autopilot, or lose it to the `drop` fault.
-    fn send(&mut self, i: usize, m: &MavMessage) {
-        self.send_as(i, self.live.vehicles[i].component_id, m)
-    }
-
-    /// Send one message from component `comp` of UAV `i`.
-    fn send_as(&mut self, i: usize, comp: u8, m: &MavMessage) {
-        if self.opts.drop > 0.0 && self.drop_rng.random::<f64>() < self.opts.drop {
-            self.report.packets_dropped += 1;
-            return;
-        }
-        let v = &self.live.vehicles[i];
-        if self.links[i].send(v.system_id, comp, m, self.signing[i].as_ref()) {
-            self.report.packets_sent += 1;
-        }
-    }
-
-    /// Take every waiting datagram (at wall time `now_ms`, for the mission protocol's
-    /// timeouts) and answer it; then the receivers' timed resends. Returns whether
-    /// anything arrived.
-    pub fn listen(&mut self, now_ms: u64) -> bool {
-        let t = self.t();
-        let mut any = false;
-        for i in 0..self.links.len() {
-            while let Some(len) = self.links[i].recv(&mut self.buf) {
-                any = true;
-                if is_silent(&self.opts, i, t)
-                    || (self.opts.drop > 0.0 && self.drop_rng.random::<f64>() < self.opts.drop)
-                {
-                    self.report.packets_dropped += 1;
-                    continue;
-                }
-                let bytes = &self.buf[..len];
-                if check(bytes, self.signing[i].as_ref()).0 != Verdict::Ok {
-                    continue;
-                }
-                let Some((sys, comp, msg)) = decode(bytes) else {
-                    continue;
-                };
-                let me = self.live.vehicles[i].system_id;
-                let r = self.rx[i].on_message(now_ms, (sys, comp), &msg);
-                let on_deck = self.disarmed(i, t);
-                if let Some(items) = r.mission.filter(|_| !on_deck) {
-                    if self.uavs[i]
-                        .start_mission(t, &items, self.opts.ardupilot_home, &self.frame)
-                        .is_ok()
-                    {
-                        self.report.missions_accepted[i] += 1;
-                    }
-                }
-                if let Some(items) = r.fence {
-                    if let Some(poly) = crate::live::fence::polygon_of(&items, &self.frame) {
-                        self.uavs[i].fence = Some(poly);
-                        self.report.fences_accepted[i] += 1;
-                    }
-                }
-                for m in r.send {
-                    self.send(i, &m);
-                }
-                if let Some((p, v)) = guided_target(&msg, me, &self.frame).filter(|_| !on_deck) {
-                    let _ = self.uavs[i].go_to(t, p, v);
-                }
-            }
-            for m in self.rx[i].on_tick(now_ms).send {
-                self.send(i, &m);
-            }
-        }
-        any
     }
 
     /// Step the truth and the UAVs over [t, t + dt].
@@ -563,44 +377,4 @@ fn is_silent(opts: &FlySimOptions, i: usize, t: f64) -> bool {
     opts.silent
         .iter()
         .any(|&(j, t1, t2)| j == i && t >= t1 && t < t2)
-}
-
-/// A guided target for system `me`: ArduPilot's `SET_POSITION_TARGET_GLOBAL_INT`
-/// (speed from `vx, vy` when given), PX4's `MAV_CMD_DO_REPOSITION` (speed in param1)
-/// or a `MISSION_ITEM_INT` with `current = 2`.
-fn guided_target(
-    msg: &MavMessage,
-    me: u8,
-    frame: &crate::geo::LocalFrame,
-) -> Option<([f64; 2], f64)> {
-    match msg {
-        MavMessage::SET_POSITION_TARGET_GLOBAL_INT(p) if p.target_system == me => {
-            let v = (p.vx as f64).hypot(p.vy as f64);
-            let v = if v > 0.0 {
-                v
-            } else {
-                super::vehicle::DEFAULT_SPEED_M_S
-            };
-            Some((
-                frame.to_local(p.lat_int as f64 * 1e-7, p.lon_int as f64 * 1e-7),
-                v,
-            ))
-        }
-        MavMessage::COMMAND_INT(c)
-            if c.target_system == me && c.command == MavCmd::MAV_CMD_DO_REPOSITION =>
-        {
-            let v = c.param1 as f64;
-            let v = if v > 0.0 {
-                v
-            } else {
-                super::vehicle::DEFAULT_SPEED_M_S
-            };
-            Some((frame.to_local(c.x as f64 * 1e-7, c.y as f64 * 1e-7), v))
-        }
-        MavMessage::MISSION_ITEM_INT(it) if it.target_system == me && it.current == 2 => Some((
-            frame.to_local(it.x as f64 * 1e-7, it.y as f64 * 1e-7),
-            super::vehicle::DEFAULT_SPEED_M_S,
-        )),
-        _ => None,
-    }
 }
