@@ -1540,3 +1540,68 @@ fn guided_plans_start_where_the_uav_will_be_when_they_arrive() {
     }
     assert!(checked >= 4, "{checked} replans checked ({replans:?})");
 }
+
+/// A swath scanner over MAVLink: fly-sim sends each sample's five readings as `OIL0` …
+/// `OIL4` (left to right across the track), live places each across the track at the
+/// reported velocity (`live::live_footprint`), and the estimate is the closed loop's
+/// with the same sensor, up to what live does differently by design (the test above),
+/// and replays bit-identically. Measured over 120 s: ∫‖θ−θ̂‖ 1.3104 and ∫‖c−ĉ‖ 33.63
+/// against the closed loop's 1.3308 and 33.80 (−1.5 %, −0.5 %), the point sensor's
+/// closed loop 61.82: the 5 % bound of the point test holds the one and refuses the
+/// other.
+#[test]
+fn a_swath_scanner_flies_live_as_in_the_closed_loop() {
+    let mut s = for_t_end(120.0, "");
+    s.sensing.model = spillsense::sensing::SensorModel::Swath;
+    s.sensing.swath_m = Some(100.0);
+    s.sensing.swath_samples = Some(5);
+    s.validate().expect("a valid swath scenario");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let truth = dir.path().join("truth.csv");
+    let opts = FlySimOptions {
+        speed: ACCURACY_SPEED,
+        truth: Some(truth.clone()),
+        ..Default::default()
+    };
+    let (session, sim) = fly(&s, opts, &out);
+    assert!(session.finished, "live reached t_end");
+    // Every reading the fleet sent is one live took as a swath reading: none is an
+    // unknown name, none out of order (five share each sample's time).
+    let sent: usize = sim.readings_sent.iter().sum();
+    eprintln!("readings sent {sent}; {:?}", session.counters);
+    assert_eq!(session.counters.get("readings") as usize, sent);
+    assert_eq!(session.counters.get("other_named_value"), 0);
+    assert_eq!(session.counters.get("reading_out_of_order"), 0);
+    // Two UAVs, 10 samples a second over 123 s of flight (t_stop = t_end + 3 s), five
+    // readings each, less those across the domain's edge: at least 4 of the 5 on
+    // average.
+    assert!(sent >= 2 * 1230 * 4, "{sent} readings");
+    let (it, ic, n) = error_integrals(&truth, &out, 2);
+    assert!(n >= 110, "only {n} shared rows");
+    let run = app::run_one(&s, StrategyKind::Adaptive, &RunOptions::default(), None).unwrap();
+    let (rt, rc) = (
+        run.summary.theta_error_integral,
+        run.summary.concentration_error_integral,
+    );
+    eprintln!("live swath: ∫‖θ−θ̂‖ = {it:.4}, ∫‖c−ĉ‖ = {ic:.2}; run: {rt:.4}, {rc:.2}");
+    assert!(
+        (it - rt).abs() <= 0.05 * rt,
+        "∫‖θ−θ̂‖: live {it} vs run {rt}"
+    );
+    assert!(
+        (ic - rc).abs() <= 0.05 * rc,
+        "∫‖c−ĉ‖: live {ic} vs run {rc}"
+    );
+    // The bound tells the sensors apart: the point sensor's closed loop on the same
+    // scenario is outside it (so a live that read one point per UAV would fail).
+    let mut point = s.clone();
+    point.sensing.model = spillsense::sensing::SensorModel::Point;
+    point.sensing.swath_m = None;
+    point.sensing.swath_samples = None;
+    let p = app::run_one(&point, StrategyKind::Adaptive, &RunOptions::default(), None).unwrap();
+    let pc = p.summary.concentration_error_integral;
+    eprintln!("point sensor's run: ∫‖c−ĉ‖ = {pc:.2}");
+    assert!((ic - pc).abs() > 0.05 * pc, "live {ic} vs point run {pc}");
+    assert_replays_bit_identically(&out, &dir.path().join("replay"));
+}

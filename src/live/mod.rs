@@ -14,7 +14,8 @@
 //! - `registry.rs`: per UAV last heard, lost / rejoined, position history, readings,
 //!   plans.
 //! - `session.rs`: the deterministic loop, event → assimilate / replan / send; the
-//!   observer (18)–(24), (33)–(34) on vehicle time with one point row (9) per reading.
+//!   observer (18)–(24), (33)–(34) on vehicle time with one point row (9) per reading
+//!   (a swath: one per reading across the track).
 //! - `replan.rs`: the cost map (35)–(41) and plan (42) every `D_t`, missions and guided
 //!   targets, the recorded planner outcomes; `lead.rs`: when a plan takes effect on
 //!   board, so its first leg starts where the UAV will be.
@@ -45,7 +46,9 @@ pub mod transport;
 pub use clock::{BootClocks, ClockEvent, ClockSource};
 pub use link::{check, decode, encode, name_of, Link, MavMessage, Signing, Verdict};
 pub use mission::{Step, Upload, UploadOutcome, UploadTimeouts};
-pub use spec::{read_signing_key, Autopilot, CommandMode, Endpoint, LiveSpec, VehicleLink};
+pub use spec::{
+    live_footprint, read_signing_key, Autopilot, CommandMode, Endpoint, LiveSpec, VehicleLink,
+};
 mod oracle;
 mod outputs;
 mod registry;

@@ -115,7 +115,7 @@ impl Planner for OraclePlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::costmap::CostMap;
+    use crate::costmap::{Area, CostMap};
 
     fn request() -> PlanRequest {
         let mut cost = CostMap::new(3, 5, 5);

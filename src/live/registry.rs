@@ -19,6 +19,16 @@ pub struct Fix {
     pub r: [f64; 2],
 }
 
+/// One sample's readings at an observer node: where the UAV was and how it flew
+/// (local m, m s⁻¹, at the reading's vehicle time), and each reading of the sample
+/// (`None` until it arrives; one for a point sensor, `samples` across a swath).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    pub q: [f64; 2],
+    pub r: [f64; 2],
+    pub y: Vec<Option<f64>>,
+}
+
 /// Why an upload was started.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -71,10 +81,13 @@ pub struct Vehicle {
     /// when it `follows`.
     pub readiness: Option<super::modes::Readiness>,
     pub fixes: VecDeque<Fix>,
-    /// Reading and the position at its time, per observer node index.
-    pub readings: BTreeMap<usize, (f64, [f64; 2])>,
+    /// The sample at each observer node index.
+    pub readings: BTreeMap<usize, Sample>,
     /// Vehicle time of the last reading (s) and its node.
     pub last_reading: Option<(f64, usize)>,
+    /// Vehicle time of the last reading of each index across a swath (s); one entry
+    /// for a point sensor. A reading no later than its index's last is out of order.
+    pub last_reading_of: Vec<f64>,
     /// Node of the first reading.
     pub first_reading_node: Option<usize>,
     pub mission_seq: Option<u16>,
@@ -111,22 +124,41 @@ impl Vehicle {
     /// Position at vehicle time `t`: linear between the two fixes around it, or the last
     /// fix moved on with its velocity for at most [`MAX_EXTRAPOLATION_S`].
     pub fn position_at(&self, t: f64) -> Option<[f64; 2]> {
+        self.at(
+            t,
+            |f| f.q,
+            |last, d| [last.q[0] + d * last.r[0], last.q[1] + d * last.r[1]],
+        )
+    }
+
+    /// Velocity at vehicle time `t` (local m s⁻¹): linear between the two reported
+    /// velocities around it, or the last one for at most [`MAX_EXTRAPOLATION_S`] past
+    /// it (where [`Self::position_at`] is given).
+    pub fn velocity_at(&self, t: f64) -> Option<[f64; 2]> {
+        self.at(t, |f| f.r, |last, _| last.r)
+    }
+
+    /// `value` of the fixes at vehicle time `t`, linear between the two around it, or
+    /// `ahead(last fix, t − its t)` up to [`MAX_EXTRAPOLATION_S`] past the last.
+    fn at(
+        &self,
+        t: f64,
+        value: impl Fn(&Fix) -> [f64; 2],
+        ahead: impl Fn(&Fix, f64) -> [f64; 2],
+    ) -> Option<[f64; 2]> {
         let last = self.fixes.back()?;
         if t >= last.t {
             let d = t - last.t;
-            return (d <= MAX_EXTRAPOLATION_S)
-                .then(|| [last.q[0] + d * last.r[0], last.q[1] + d * last.r[1]]);
+            return (d <= MAX_EXTRAPOLATION_S).then(|| ahead(last, d));
         }
         let i = self.fixes.partition_point(|f| f.t <= t);
         if i == 0 {
             return None;
         }
-        let (a, b) = (self.fixes[i - 1], self.fixes[i]);
+        let (a, b) = (&self.fixes[i - 1], &self.fixes[i]);
         let w = (t - a.t) / (b.t - a.t);
-        Some([
-            a.q[0] + w * (b.q[0] - a.q[0]),
-            a.q[1] + w * (b.q[1] - a.q[1]),
-        ])
+        let (va, vb) = (value(a), value(b));
+        Some([va[0] + w * (vb[0] - va[0]), va[1] + w * (vb[1] - va[1])])
     }
 
     /// Position at vehicle time `t`, extrapolated past the last fix with its velocity for

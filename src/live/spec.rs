@@ -11,12 +11,13 @@
 //! [[live.vehicles]]
 //! connection = "udpin:127.0.0.1:14551"   # or udpout:, tcpin:, tcpout:IP:PORT
 //! system_id = 1
-//! sensor = "OIL"            # NAMED_VALUE_FLOAT name, ≤ 10 bytes
+//! sensor = "OIL"            # NAMED_VALUE_FLOAT name, ≤ 10 bytes (a swath: OIL0, OIL1, …)
 //! command = "mission"       # or "guided"
 //! timeout_s = 3.0           # wall s of silence before the UAV counts as lost
 //! # signing_key_file = "key.hex"   # 32 bytes, raw or 64 hex digits
 //! ```
 use crate::field_error::FieldError;
+use crate::sensing::Footprint;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
@@ -192,6 +193,41 @@ impl Endpoint {
     }
 }
 
+/// What `live` reads for the scenario's sensor `fp`: a swath as it is, one
+/// `NAMED_VALUE_FLOAT` per reading across the track; any other sensor as the point
+/// row of (9), one scalar per sample (a physical sensor reports one value, not the
+/// four corner values of the four-row model).
+pub fn live_footprint(fp: Footprint) -> Footprint {
+    match fp {
+        Footprint::Swath { .. } => fp,
+        Footprint::FourRow | Footprint::Point => Footprint::Point,
+    }
+}
+
+impl VehicleLink {
+    /// `NAMED_VALUE_FLOAT.name` of reading `j` of one sample of `fp`: the sensor's
+    /// name for a single reading, `{sensor}{j}` for a swath's readings, `j = 0` at the
+    /// left end of the line across the track (`sensing::Footprint::Swath`).
+    pub fn reading_name(&self, fp: Footprint, j: usize) -> String {
+        match fp {
+            Footprint::Swath { .. } => format!("{}{j}", self.sensor),
+            _ => self.sensor.clone(),
+        }
+    }
+
+    /// Which reading of a sample of `fp` the name `name` is, if it is one.
+    pub fn reading_index(&self, fp: Footprint, name: &str) -> Option<usize> {
+        match fp {
+            Footprint::Swath { samples, .. } => {
+                let digits = name.strip_prefix(self.sensor.as_str())?;
+                let j: usize = digits.parse().ok()?;
+                (j < samples && digits == j.to_string()).then_some(j)
+            }
+            _ => (name == self.sensor).then_some(0),
+        }
+    }
+}
+
 impl LiveSpec {
     /// The vehicles by `connection`: one group (indices into `vehicles`, in order) per
     /// distinct connection, in order of first appearance. A group of more than one is
@@ -216,7 +252,9 @@ impl LiveSpec {
     }
 
     /// The first bad field, its key relative to `[live]` (e.g. `vehicles[1].sensor`).
-    pub fn validate(&self, n_uavs: usize) -> Result<(), FieldError> {
+    /// `fp` is what live reads ([`live_footprint`]): a swath's reading names must fit
+    /// `NAMED_VALUE_FLOAT.name`.
+    pub fn validate(&self, n_uavs: usize, fp: Footprint) -> Result<(), FieldError> {
         if self.vehicles.len() != n_uavs {
             return Err(FieldError::new(
                 "vehicles",
@@ -250,6 +288,21 @@ impl LiveSpec {
             }
             if v.sensor.is_empty() || v.sensor.len() > 10 {
                 return bad("sensor", format!("`{}` must have 1 to 10 bytes", v.sensor));
+            }
+            if let Footprint::Swath { samples, .. } = fp {
+                let last = v.reading_name(fp, samples - 1);
+                if last.len() > 10 {
+                    return bad(
+                        "sensor",
+                        format!(
+                            "`{}`: a swath of {samples} readings names them `{}` … `{last}`, \
+                             {} bytes, and NAMED_VALUE_FLOAT.name has 10",
+                            v.sensor,
+                            v.reading_name(fp, 0),
+                            last.len()
+                        ),
+                    );
+                }
             }
             if !(v.timeout_s.is_finite() && v.timeout_s > 0.0) {
                 return bad(
@@ -292,4 +345,61 @@ pub fn read_signing_key(path: &Path) -> Result<[u8; 32], String> {
             path.display()
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn oil() -> VehicleLink {
+        toml::from_str("connection = \"udpin:127.0.0.1:14551\"\nsystem_id = 1\nsensor = \"OIL\"")
+            .unwrap()
+    }
+
+    #[test]
+    fn a_swath_names_its_readings_and_reads_back_only_those() {
+        let v = oil();
+        let swath = Footprint::Swath {
+            width_m: 100.0,
+            samples: 5,
+        };
+        let names: Vec<String> = (0..5).map(|j| v.reading_name(swath, j)).collect();
+        assert_eq!(names, ["OIL0", "OIL1", "OIL2", "OIL3", "OIL4"]);
+        for (j, n) in names.iter().enumerate() {
+            assert_eq!(v.reading_index(swath, n), Some(j));
+        }
+        // Past the last reading, a leading zero, the bare name, another sensor.
+        for n in ["OIL5", "OIL01", "OIL", "OIL-1", "FUEL0", "OIL0x"] {
+            assert_eq!(v.reading_index(swath, n), None, "{n}");
+        }
+        // A point sensor reads its own name only.
+        assert_eq!(v.reading_name(Footprint::Point, 0), "OIL");
+        assert_eq!(v.reading_index(Footprint::Point, "OIL"), Some(0));
+        assert_eq!(v.reading_index(Footprint::Point, "OIL0"), None);
+        assert_eq!(live_footprint(Footprint::FourRow), Footprint::Point);
+        assert_eq!(live_footprint(swath), swath);
+    }
+
+    #[test]
+    fn a_swath_whose_names_do_not_fit_is_refused_by_key() {
+        let mut v = oil();
+        v.sensor = "SCANNER_A".into();
+        let spec: LiveSpec =
+            toml::from_str("[[vehicles]]\nconnection = \"udpin:127.0.0.1:14551\"\nsystem_id = 1")
+                .unwrap();
+        let spec = LiveSpec {
+            vehicles: vec![v],
+            ..spec
+        };
+        let fp = |samples| Footprint::Swath {
+            width_m: 100.0,
+            samples,
+        };
+        // 9 bytes + one digit fits; + two digits ("SCANNER_A11") does not.
+        assert!(spec.validate(1, fp(10)).is_ok());
+        let e = spec.validate(1, fp(12)).unwrap_err();
+        assert_eq!(e.path, "vehicles[0].sensor", "{e:?}");
+        assert!(e.reason.contains("SCANNER_A11"), "{}", e.reason);
+        assert!(spec.validate(1, Footprint::Point).is_ok());
+    }
 }

@@ -10,7 +10,7 @@ use crate::live::clock::{ClockEvent, ClockSource};
 use crate::live::link::{decode, name_of, Verdict};
 use crate::live::log::from_hex;
 use crate::live::modes;
-use crate::live::registry::{FenceState, Fix};
+use crate::live::registry::{FenceState, Fix, Sample};
 
 impl Session {
     pub(super) fn packet(&mut self, link: usize, verdict: Verdict, hex: &str) {
@@ -240,10 +240,10 @@ impl Session {
         t: f64,
     ) {
         let name = name_of(&r.name[..]);
-        if name != self.live.vehicles[link].sensor {
+        let Some(j) = self.live.vehicles[link].reading_index(self.sensor, &name) else {
             self.counters.add("other_named_value", 1);
             return;
-        }
+        };
         let y = r.value as f64;
         self.counters.add("readings", 1);
         self.see_time(t);
@@ -254,15 +254,21 @@ impl Session {
             return self.reject("negative_reading", link, format!("{y} at t = {t} s"));
         }
         let node = (t / self.dt).round() as usize;
-        let v = &self.vehicles[link];
-        if let Some((tl, nl)) = v.last_reading {
-            if t <= tl {
-                return self.reject(
-                    "reading_out_of_order",
-                    link,
-                    format!("t = {t} s after t = {tl} s"),
-                );
-            }
+        let samples = self.sensor.rows_per_sensor();
+        let v = &mut self.vehicles[link];
+        if v.last_reading_of.len() != samples {
+            v.last_reading_of = vec![f64::NEG_INFINITY; samples];
+        }
+        let tj = v.last_reading_of[j];
+        if t <= tj {
+            return self.reject(
+                "reading_out_of_order",
+                link,
+                format!("t = {t} s after t = {tj} s"),
+            );
+        }
+        v.last_reading_of[j] = t;
+        if let Some((tl, nl)) = v.last_reading.filter(|l| t > l.0) {
             if node > nl + 1 {
                 let missing = (node - nl - 1) as u64;
                 self.counters.add("missing_readings", missing);
@@ -270,8 +276,11 @@ impl Session {
                 self.decision(json!({"missing_readings": missing, "link": link, "from_t": tl, "to_t": t, "wall_ms": wall}));
             }
         }
-        self.vehicles[link].last_reading = Some((t, node));
-        self.vehicles[link].first_reading_node.get_or_insert(node);
+        let v = &mut self.vehicles[link];
+        if v.last_reading.is_none_or(|l| t > l.0) {
+            v.last_reading = Some((t, node));
+        }
+        v.first_reading_node.get_or_insert(node);
         if node <= self.asm.k() && self.asm.k() > 0 {
             return self.reject(
                 "late_reading",
@@ -289,6 +298,16 @@ impl Session {
                 format!("({:.1}, {:.1}) m at t = {t} s", q[0], q[1]),
             );
         }
-        self.vehicles[link].readings.insert(node, (y, q));
+        let v = &mut self.vehicles[link];
+        let r = v.velocity_at(t).unwrap_or([0.0; 2]);
+        let sample = v.readings.entry(node).or_insert_with(|| Sample {
+            q,
+            r,
+            y: vec![None; samples],
+        });
+        // The latest reading's position, as for a point sensor one reading per node.
+        sample.q = q;
+        sample.r = r;
+        sample.y[j] = Some(y);
     }
 }

@@ -16,8 +16,10 @@
 //!
 //! **Assimilation.** Each reading `y_i` is one scalar through the `point` row of (9):
 //! `C_i(q_i) = Σ_corners w (43)` at the position the vehicle reported at the reading's
-//! time (interpolated between fixes). A UAV without a valid reading at a node gives a
-//! zero row, exactly like a dropout in the closed loop. The truth is unknown: only the
+//! time (interpolated between fixes). A swath's readings (`{sensor}{j}`,
+//! [`crate::live::VehicleLink::reading_name`]) are its point rows across the track at
+//! the velocity reported then (`sensing::Footprint::Swath`). A UAV without a valid
+//! reading at a node gives a zero row, exactly like a dropout in the closed loop. The truth is unknown: only the
 //! observer runs.
 //!
 //! **Planning.** At every `t = j D_t` the cost map (35)–(41) and the receding-horizon
@@ -41,7 +43,7 @@ use crate::geo::LocalFrame;
 use crate::grid::Grid;
 use crate::planning::{PlannerSettings, RecedingPlanner};
 use crate::scenario::Scenario;
-use crate::sensing::{sensor_rows, Footprint, MeasurementMatrix, SensorRow};
+use crate::sensing::{moving_rows, Footprint, MeasurementMatrix, SensorRow};
 use crate::simulation::strategies::GramianCost;
 use crate::simulation::{Assimilator, Readings};
 
@@ -61,6 +63,8 @@ pub struct Session {
     pub(super) live: LiveSpec,
     pub(super) frame: LocalFrame,
     pub(super) grid: Grid,
+    /// What one sample reads ([`crate::live::live_footprint`] of `sensing.model`).
+    pub(super) sensor: Footprint,
     /// The estimation loop: observer, operators, θ's information, the cost map's past
     /// horizon and prior history (shared with the closed loop).
     pub(super) asm: Assimilator,
@@ -121,7 +125,8 @@ impl Session {
         let grid = model.grid;
         let dt = s.observer.dt;
         let nv = live.vehicles.len();
-        let asm = Assimilator::new(s, model, nv);
+        let sensor = crate::live::live_footprint(s.sensing.footprint());
+        let asm = Assimilator::new(s, model, nv * sensor.rows_per_sensor());
         let every = |x: f64| ((x / dt).round() as usize).max(1);
         let mut settings: PlannerSettings = s.planner.clone();
         settings.validate().map_err(|e| e.to_string())?;
@@ -137,6 +142,7 @@ impl Session {
         Ok(Self {
             frame,
             grid,
+            sensor,
             asm,
             dt,
             steps: (s.process.t_end / dt).round() as usize,
@@ -146,7 +152,7 @@ impl Session {
             vehicles: (0..nv).map(|_| Vehicle::default()).collect(),
             counters: Counters::default(),
             cost: GramianCost {
-                sensor: Footprint::Point,
+                sensor,
                 p3_initial: s.observer.p3_initial,
             },
             planner: RecedingPlanner::new(inner, settings),
@@ -270,27 +276,39 @@ impl Session {
         }
     }
 
-    /// `C` and `y` at node `k`: one point row per UAV (zero without a reading).
+    /// `C` and `y` at node `k`: per UAV the rows of one sample (a point row, or a
+    /// swath's rows across its track at the reading's velocity), a zero row for each
+    /// reading that did not arrive.
     fn measurement(&mut self, k: usize) -> (MeasurementMatrix, Vec<f64>) {
-        let mut rows = Vec::with_capacity(self.vehicles.len());
-        let mut y = Vec::with_capacity(self.vehicles.len());
+        let m = self.vehicles.len() * self.sensor.rows_per_sensor();
+        let mut rows = Vec::with_capacity(m);
+        let mut y = Vec::with_capacity(m);
         for v in self.vehicles.iter_mut() {
-            let val = v.readings.remove(&k);
+            let sample = v.readings.remove(&k);
             // Drop what is older than this node (late ones were refused already).
             while v.readings.first_key_value().is_some_and(|(n, _)| *n < k) {
                 v.readings.pop_first();
             }
-            let row = match val {
-                Some((val, q)) => {
-                    y.push(val);
-                    sensor_rows(&self.grid, Footprint::Point, Some(q))[0]
-                }
-                None => {
+            let Some(sample) = sample else {
+                for _ in 0..self.sensor.rows_per_sensor() {
                     y.push(0.0);
-                    SensorRow::default()
+                    rows.push(SensorRow::default());
                 }
+                continue;
             };
-            rows.push(row);
+            let sample_rows = moving_rows(&self.grid, self.sensor, Some(sample.q), sample.r);
+            for (row, val) in sample_rows.into_iter().zip(&sample.y) {
+                match val {
+                    Some(val) => {
+                        y.push(*val);
+                        rows.push(row);
+                    }
+                    None => {
+                        y.push(0.0);
+                        rows.push(SensorRow::default());
+                    }
+                }
+            }
         }
         (
             MeasurementMatrix {
@@ -327,13 +345,13 @@ impl Session {
                 self.record_row(0.0);
             }
             if k % self.quad_every == 0 {
-                let q: Vec<[f64; 2]> = self
+                let (q, r): (Vec<[f64; 2]>, Vec<[f64; 2]>) = self
                     .vehicles
                     .iter()
                     .filter(|v| !v.lost)
-                    .filter_map(|v| v.position_at(t))
-                    .collect();
-                let cm = MeasurementMatrix::new(&self.grid, Footprint::Point, &q, None);
+                    .filter_map(|v| Some((v.position_at(t)?, v.velocity_at(t)?)))
+                    .unzip();
+                let cm = MeasurementMatrix::moving(&self.grid, self.sensor, &q, Some(&r), None);
                 self.asm.push_past(t, cm);
             }
             if k % self.tick_every == 0 {

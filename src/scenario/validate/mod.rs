@@ -186,8 +186,12 @@ impl Scenario {
         if let Some(g) = &self.geo {
             g.validate().map_err(|e| e.within("geo"))?;
         }
+        // Before `[live]`: what live reads follows from the sensor.
+        self.check_sensing()?;
         if let Some(l) = &self.live {
-            l.validate(self.uavs.len()).map_err(|e| e.within("live"))?;
+            let fp = crate::live::live_footprint(self.sensing.footprint());
+            l.validate(self.uavs.len(), fp)
+                .map_err(|e| e.within("live"))?;
             let [lx, ly] = self.grid().extent();
             if l.fence && 2.0 * l.fence_margin_m >= lx.min(ly) {
                 return Err(FieldError::new(
@@ -208,7 +212,6 @@ impl Scenario {
             }
         }
         self.check_mission()?;
-        self.check_sensing()?;
         self.check_observer()?;
         self.check_vehicles()?;
         self.check_costmap()?;

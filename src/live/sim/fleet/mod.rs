@@ -2,7 +2,8 @@
 //! observer step `observer.dt`, paced at `speed` times real time; per UAV a UDP link to
 //! the address of its `[[live.vehicles]].connection` (the GCS end). Every UAV sends
 //! `HEARTBEAT` at 1 Hz, `GLOBAL_POSITION_INT` and the sensor's `NAMED_VALUE_FLOAT` (the
-//! point row of (9) applied to `c`, plus the scenario's noise and dropout) every step
+//! point row of (9) applied to `c`, or a swath's readings `{sensor}0…`, plus the
+//! scenario's noise and dropout) every step
 //! (10 Hz at `dt = 0.1 s`) and `MISSION_CURRENT` at 1 Hz, all stamped with vehicle time
 //! `time_boot_ms = round(1000 (t + b))`, where `b` is how long before scenario `t = 0`
 //! the vehicle booted (`--boot-offset`, default 0). With `[geo].start_time` every
@@ -113,6 +114,8 @@ pub struct FlySim {
     truth: String,
     record_every: usize,
     hb_every: usize,
+    /// What one sample reads ([`crate::live::live_footprint`] of `sensing.model`).
+    sensor: crate::sensing::Footprint,
     noise_std: f64,
     noise_relative: f64,
     dropout: f64,
@@ -273,6 +276,7 @@ impl FlySim {
             truth,
             record_every: ((s.strategies.record_dt / dt).round() as usize).max(1),
             hb_every: ((1.0 / dt).round() as usize).max(1),
+            sensor: crate::live::live_footprint(s.sensing.footprint()),
             noise_std: s.sensing.noise_std,
             noise_relative: s.sensing.noise_relative,
             dropout: s.sensing.dropout,

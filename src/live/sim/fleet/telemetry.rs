@@ -7,7 +7,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 
 use super::{is_silent, FlySim};
-use crate::sensing::{sensor_rows, Footprint};
+use crate::sensing::moving_rows;
 
 impl FlySim {
     /// The truth row (every `record_dt`) and every UAV's telemetry at t: position,
@@ -45,31 +45,40 @@ impl FlySim {
                 hdg: u16::MAX,
             })];
             let dropped = self.dropout > 0.0 && self.rng.random::<f64>() < self.dropout;
-            let row = sensor_rows(&grid, Footprint::Point, Some(u.state.q))[0];
-            let mut y = row.dot(&self.c);
-            if self.noise_std > 0.0 || self.noise_relative > 0.0 {
-                // y = C c (1 + ρ ε₂) + σ ε₁ (`sensing.noise_relative`).
-                let e: f64 = self.rng.sample(StandardNormal);
-                let mut noise = self.noise_std * e;
-                if self.noise_relative > 0.0 {
-                    let e2: f64 = self.rng.sample(StandardNormal);
-                    noise += self.noise_relative * y * e2;
+            // One sample: a point row, or a swath's rows across the UAV's track.
+            let rows = moving_rows(&grid, self.sensor, Some(u.state.q), u.state.r);
+            let mut ys = Vec::with_capacity(rows.len());
+            for row in &rows {
+                let mut y = row.dot(&self.c);
+                if self.noise_std > 0.0 || self.noise_relative > 0.0 {
+                    // y = C c (1 + ρ ε₂) + σ ε₁ (`sensing.noise_relative`).
+                    let e: f64 = self.rng.sample(StandardNormal);
+                    let mut noise = self.noise_std * e;
+                    if self.noise_relative > 0.0 {
+                        let e2: f64 = self.rng.sample(StandardNormal);
+                        noise += self.noise_relative * y * e2;
+                    }
+                    y += noise;
                 }
-                y += noise;
+                ys.push(y);
             }
             let autopilot = self.live.vehicles[i].component_id;
             let mut out: Vec<(u8, MavMessage)> = out.into_iter().map(|m| (autopilot, m)).collect();
-            if !dropped && row.len > 0 {
-                let (comp, ms) = match sensor {
-                    Some(c) => (c.component_id, boot_ms(c.boot_offset_s)),
-                    None => (autopilot, ms),
-                };
+            let (comp, reading_ms) = match sensor {
+                Some(c) => (c.component_id, boot_ms(c.boot_offset_s)),
+                None => (autopilot, ms),
+            };
+            for (j, (row, y)) in rows.iter().zip(ys).enumerate() {
+                if dropped || row.len == 0 {
+                    continue;
+                }
+                let name = self.live.vehicles[i].reading_name(self.sensor, j);
                 out.push((
                     comp,
                     MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
-                        time_boot_ms: ms,
+                        time_boot_ms: reading_ms,
                         value: y as f32,
-                        name: self.live.vehicles[i].sensor.as_str().into(),
+                        name: name.as_str().into(),
                     }),
                 ));
             }
