@@ -107,7 +107,8 @@ fn init_writes_a_scenario_that_runs_with_the_area_the_ships_and_the_timing() {
     assert_eq!(s.uavs.len(), 3);
     assert!((s.uavs[0].q0[0] - launch[0]).abs() < 0.1 && (s.uavs[0].q0[1] - launch[1]).abs() < 0.1);
     let live = s.live.as_ref().expect("a [live] section");
-    live.validate(s.uavs.len()).unwrap();
+    let fp = spillsense::live::live_footprint(s.sensing.footprint());
+    live.validate(s.uavs.len(), fp).unwrap();
 
     // It runs: 60 s of the lawnmower (the file as written, shortened).
     let mut short = s.clone();
