@@ -19,8 +19,8 @@
 //! time (interpolated between fixes). A swath's readings (`{sensor}{j}`,
 //! [`crate::live::VehicleLink::reading_name`]) are its point rows across the track at
 //! the velocity reported then (`sensing::Footprint::Swath`). A UAV without a valid
-//! reading at a node gives a zero row, exactly like a dropout in the closed loop. The truth is unknown: only the
-//! observer runs.
+//! reading at a node gives a zero row, exactly like a dropout in the closed loop. The
+//! truth is unknown: only the observer runs.
 //!
 //! **Planning.** At every `t = j D_t` the cost map (35)–(41) and the receding-horizon
 //! plan (42) over `N_H` steps for the UAVs that are not lost ([`super::replan`]).
