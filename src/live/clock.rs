@@ -24,18 +24,8 @@
 //! Everything here is a function of the messages, so `replay` reproduces it.
 use std::collections::{BTreeMap, VecDeque};
 
-use serde::{Deserialize, Serialize};
-
-/// Where mission time comes from (`[live].clock`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ClockSource {
-    /// `t = time_boot_ms / 1000`: vehicles booted at mission `t = 0` (fly-sim).
-    #[default]
-    Boot,
-    /// Each component's `SYSTEM_TIME` against `[geo].start_time`.
-    SystemTime,
-}
+/// Where mission time comes from (`[live].clock`), a setting of the scenario.
+pub use crate::scenario::live_spec::ClockSource;
 
 /// Samples in the median (a count): about 10 s of `SYSTEM_TIME` at 1 Hz, so a drifting boot
 /// crystal (≈ 20 ppm, 0.2 ms in 10 s) is followed and one outlier never decides.

@@ -107,15 +107,9 @@ pub fn to_hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-pub fn from_hex(s: &str) -> Option<Vec<u8>> {
-    if s.len() % 2 != 0 {
-        return None;
-    }
-    (0..s.len())
-        .step_by(2)
-        .map(|i| u8::from_str_radix(s.get(i..i + 2)?, 16).ok())
-        .collect()
-}
+/// Bytes from hex digits: the logged packets' encoding, shared with the signing key
+/// file's.
+pub use crate::scenario::live_spec::from_hex;
 
 #[cfg(test)]
 mod tests {

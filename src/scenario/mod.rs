@@ -11,6 +11,7 @@
 //! and a scenario that loads runs with finite outputs (`tests/mutation.rs`).
 mod field_error;
 mod gridded_csv;
+pub mod live_spec;
 mod resolve;
 mod spec;
 mod validate;

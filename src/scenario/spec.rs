@@ -47,9 +47,9 @@ pub struct Scenario {
     /// Flight parameters of exported missions (`export-mission`).
     #[serde(default)]
     pub mission: MissionSpec,
-    /// The vehicles of `spillsense live` and `fly-sim` ([`crate::live::LiveSpec`]).
+    /// The vehicles of `spillsense live` and `fly-sim` ([`super::live_spec::LiveSpec`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub live: Option<crate::live::LiveSpec>,
+    pub live: Option<super::live_spec::LiveSpec>,
     /// Folder of the scenario file; relative paths inside it are resolved against this.
     #[serde(skip)]
     pub base_dir: PathBuf,

@@ -189,7 +189,7 @@ impl Scenario {
         // Before `[live]`: what live reads follows from the sensor.
         self.check_sensing()?;
         if let Some(l) = &self.live {
-            let fp = crate::live::live_footprint(self.sensing.footprint());
+            let fp = crate::scenario::live_spec::live_footprint(self.sensing.footprint());
             l.validate(self.uavs.len(), fp)
                 .map_err(|e| e.within("live"))?;
             let [lx, ly] = self.grid().extent();
@@ -203,7 +203,7 @@ impl Scenario {
                 ));
             }
             let start = self.geo.as_ref().and_then(|g| g.start_time.as_ref());
-            if l.clock == crate::live::ClockSource::SystemTime && start.is_none() {
+            if l.clock == crate::scenario::live_spec::ClockSource::SystemTime && start.is_none() {
                 return Err(FieldError::new(
                     "live.clock",
                     "`system_time` maps each vehicle's clock to UTC, and mission t = 0 is \
