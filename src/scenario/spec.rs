@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::costmap::CostMapSettings;
 use crate::estimation::ObserverSettings;
 use crate::geo::GeoSpec;
+use crate::grid::Grid;
 use crate::io::mission::MissionSettings;
 use crate::planning::PlannerSettings;
 use crate::process::{Advection, Boundary, SourceScaling};
@@ -434,6 +435,27 @@ pub struct LawnmowerSpec {
     pub speed: f64,
     /// Distance of the outer lanes from the domain edge, m.
     pub margin: f64,
+}
+
+impl LawnmowerSpec {
+    /// The lane waypoints (m), in order, of UAV `i` of `n` on `grid`: its band of the
+    /// domain inside the margins, swept east–west in lanes about `lane_spacing` apart.
+    pub fn lanes(&self, grid: &Grid, i: usize, n: usize) -> Vec<[f64; 2]> {
+        let [lx, ly] = grid.extent();
+        let m = self.margin.min(lx / 2.0).min(ly / 2.0);
+        let band = (ly - 2.0 * m) / n as f64;
+        let y0 = m + band * i as f64;
+        let lanes = ((band / self.lane_spacing).floor() as usize).max(1);
+        let dy = band / lanes as f64;
+        let mut pts = Vec::new();
+        for k in 0..lanes {
+            let y = y0 + dy * (k as f64 + 0.5);
+            let (a, b) = if k % 2 == 0 { (m, lx - m) } else { (lx - m, m) };
+            pts.push([a, y]);
+            pts.push([b, y]);
+        }
+        pts
+    }
 }
 
 impl Default for LawnmowerSpec {

@@ -5,7 +5,6 @@
 use super::super::field_error::num;
 use super::super::Scenario;
 use super::{finite, inside_domain, non_negative, positive, Checked, FieldError};
-use crate::simulation::strategies::Lawnmower;
 use crate::vehicle::MAX_SPEED;
 
 /// Most spline segments of one lawnmower reference: the reference is one C² spline
@@ -13,7 +12,7 @@ use crate::vehicle::MAX_SPEED;
 /// and `K ≤ 1000` keeps that system below 128 MB.
 pub const MAX_LAWNMOWER_SEGMENTS: f64 = 1000.0;
 
-/// How far past `t_end` the lawnmower plans its sweep, s (`Lawnmower`).
+/// How far past `t_end` the lawnmower plans its sweep, s (`simulation::strategies::Lawnmower`).
 const LAWNMOWER_OVERRUN_S: f64 = 30.0;
 
 impl Scenario {
@@ -109,16 +108,11 @@ impl Scenario {
                 ),
             ));
         }
-        let sweep = Lawnmower {
-            spec: l.clone(),
-            grid,
-            t_end: self.process.t_end,
-        };
         // Each waypoint advances the reference by at least the shortest leg of a lane
         // pattern, so this bounds the number of spline segments.
         let shortest = (0..self.uavs.len())
             .flat_map(|i| {
-                let lane = sweep.lanes(i, self.uavs.len());
+                let lane = l.lanes(&grid, i, self.uavs.len());
                 let legs: Vec<f64> = lane
                     .windows(2)
                     .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))

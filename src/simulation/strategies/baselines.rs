@@ -71,22 +71,9 @@ pub struct Lawnmower {
 }
 
 impl Lawnmower {
-    /// The lane waypoints of UAV `i` of `n` (m), in order.
+    /// The lane waypoints of UAV `i` of `n` (m), in order ([`LawnmowerSpec::lanes`]).
     pub fn lanes(&self, i: usize, n: usize) -> Vec<[f64; 2]> {
-        let [lx, ly] = self.grid.extent();
-        let m = self.spec.margin.min(lx / 2.0).min(ly / 2.0);
-        let band = (ly - 2.0 * m) / n as f64;
-        let y0 = m + band * i as f64;
-        let lanes = ((band / self.spec.lane_spacing).floor() as usize).max(1);
-        let dy = band / lanes as f64;
-        let mut pts = Vec::new();
-        for k in 0..lanes {
-            let y = y0 + dy * (k as f64 + 0.5);
-            let (a, b) = if k % 2 == 0 { (m, lx - m) } else { (lx - m, m) };
-            pts.push([a, y]);
-            pts.push([b, y]);
-        }
-        pts
+        self.spec.lanes(&self.grid, i, n)
     }
 }
 
