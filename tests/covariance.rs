@@ -158,12 +158,13 @@ fn widening_the_radius_converges_to_the_dense_covariance() {
 fn a_box_as_wide_as_the_swath_keeps_p3_definite_and_a_narrower_one_does_not() {
     // 19 × 19 (h = 25 m), two UAVs with a 100 m, 5-reading swath for 60 s: one sample
     // reads nodes up to ⌈100/25⌉ + 1 = 5 apart (`Footprint::reach_nodes`). With the
-    // radius at that reach the localized P₃ stays positive definite (its smallest
-    // eigenvalue, computed densely, > 0) and θ̂ stays within 1e-4 relative of the dense
-    // reference (measured 7.5e-6; the truncation of the far pairs is what differs).
-    // One node narrower, the pairs of the swath's outer readings are dropped from S and
-    // the observer stops on a P₃ that lost definiteness: the reason
-    // `observer.localization_radius` is checked against the sensor at load.
+    // radius at that reach or wider (5–8) the localized P₃ stays positive definite (its
+    // smallest eigenvalue, computed densely, > 0) and θ̂ stays within 1e-4 relative of
+    // the dense reference (measured 7.5e-6 at 5 and less above; the truncation of the
+    // far pairs is what differs). Narrower (1–4), the pairs of the swath's outer
+    // readings are dropped from S and the observer stops on a P₃ that lost
+    // definiteness: the reason `observer.localization_radius` is checked against the
+    // sensor at load.
     let s = Scenario::load(std::path::Path::new("scenarios/variant_large_grid.toml")).unwrap();
     let model = s.process_model();
     let g = model.grid;
@@ -177,17 +178,23 @@ fn a_box_as_wide_as_the_swath_keeps_p3_definite_and_a_narrower_one_does_not() {
     let steps = 600;
     let dense = Box::new(DenseCovariance::new(g.n_states(), p0));
     let (_, thd, _) = run_sensor(&model, dense, steps, fp).unwrap();
-    let wide = Box::new(LocalizedCovariance::new(&g, reach, p0));
-    let (pl, thl, _) = run_sensor(&model, wide, steps, fp).unwrap();
-    let lmin = pl.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()[0];
-    assert!(lmin > 0.0, "L = {reach}: λ_min(P₃) = {lmin:e}");
     let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
-    let dth: Vec<f64> = thd.iter().zip(&thl).map(|(a, b)| a - b).collect();
-    let rel = norm(&dth) / norm(&thd);
-    assert!(rel <= 1e-4, "L = {reach}: |Δθ̂|/|θ̂| = {rel:e}");
-    let narrow = Box::new(LocalizedCovariance::new(&g, reach - 1, p0));
-    let e = run_sensor(&model, narrow, steps, fp).unwrap_err();
-    assert!(e.contains("positive definite"), "L = {}: {e}", reach - 1);
+    for l in reach..=8 {
+        let wide = Box::new(LocalizedCovariance::new(&g, l, p0));
+        let (pl, thl, _) = run_sensor(&model, wide, steps, fp).unwrap();
+        let lmin = pl.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()[0];
+        let dth: Vec<f64> = thd.iter().zip(&thl).map(|(a, b)| a - b).collect();
+        let rel = norm(&dth) / norm(&thd);
+        println!("L = {l}: λ_min(P₃) = {lmin:.3e}, |Δθ̂|/|θ̂| = {rel:.2e}");
+        assert!(lmin > 0.0, "L = {l}: λ_min(P₃) = {lmin:e}");
+        assert!(rel <= 1e-4, "L = {l}: |Δθ̂|/|θ̂| = {rel:e}");
+    }
+    for l in 1..reach {
+        let narrow = Box::new(LocalizedCovariance::new(&g, l, p0));
+        let e = run_sensor(&model, narrow, steps, fp).unwrap_err();
+        println!("L = {l}: {e}");
+        assert!(e.contains("positive definite"), "L = {l}: {e}");
+    }
 }
 
 fn closed_loop(path: &str, cov: CovarianceChoice, k: StrategyKind, t_end: f64) -> (f64, f64) {

@@ -103,6 +103,36 @@ fn error_integrals(truth: &Path, run: &Path, n_theta: usize) -> (f64, f64, usize
     (it, ic, pts.len())
 }
 
+/// Fly `s` in lockstep at the accuracy test's speed with the truth written, and check
+/// that live reached `t_end`: (the temporary directory, the run directory, the truth
+/// file, the session, the fleet's report).
+fn fly_with_truth(s: &Scenario) -> (tempfile::TempDir, PathBuf, PathBuf, Session, FlySimReport) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let truth = dir.path().join("truth.csv");
+    let opts = FlySimOptions {
+        speed: ACCURACY_SPEED,
+        truth: Some(truth.clone()),
+        ..Default::default()
+    };
+    let (session, sim) = fly(s, opts, &out);
+    assert!(session.finished, "live reached t_end");
+    (dir, out, truth, session, sim)
+}
+
+/// Live's `(∫‖θ−θ̂‖, ∫‖c−ĉ‖)` within 5 % of the closed loop's each (the bound's
+/// reasons are in the paper scenario's test).
+fn assert_within_5_percent((it, ic): (f64, f64), (rt, rc): (f64, f64)) {
+    assert!(
+        (it - rt).abs() <= 0.05 * rt,
+        "∫‖θ−θ̂‖: live {it} vs run {rt}"
+    );
+    assert!(
+        (ic - rc).abs() <= 0.05 * rc,
+        "∫‖c−ĉ‖: live {ic} vs run {rc}"
+    );
+}
+
 fn files_under(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
@@ -116,16 +146,7 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
 #[test]
 fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
     let s = scenario("");
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let truth = dir.path().join("truth.csv");
-    let opts = FlySimOptions {
-        speed: ACCURACY_SPEED,
-        truth: Some(truth.clone()),
-        ..Default::default()
-    };
-    let (session, sim) = fly(&s, opts, &out);
-    assert!(session.finished, "live reached t_end");
+    let (dir, out, truth, session, sim) = fly_with_truth(&s);
     assert!((session.k_obs_t() - 300.0).abs() < 1e-9);
     // Both UAVs flew every plan: 60 replans at D_t = 5 s in [0, 300) s, each
     // uploaded within its step (lockstep), none superseded, and what live counted as
@@ -175,14 +196,7 @@ fn paper_scenario_live_matches_the_closed_loop_and_replays_bit_identically() {
     // against 1.9409 and 86.05 (−1.3 %, −0.3 %). The bound is 5 %: four times the
     // larger gap, far inside the 25 %, which held the wall-clock runs (at 10×,
     // plans 1–3 s late, ∫‖c−ĉ‖ fell 10–33 % below).
-    assert!(
-        (it - rt).abs() <= 0.05 * rt,
-        "∫‖θ−θ̂‖: live {it} vs run {rt}"
-    );
-    assert!(
-        (ic - rc).abs() <= 0.05 * rc,
-        "∫‖c−ĉ‖: live {ic} vs run {rc}"
-    );
+    assert_within_5_percent((it, ic), (rt, rc));
 
     assert_replays_bit_identically(&out, &dir.path().join("replay"));
 }
@@ -1556,16 +1570,7 @@ fn a_swath_scanner_flies_live_as_in_the_closed_loop() {
     s.sensing.swath_m = Some(100.0);
     s.sensing.swath_samples = Some(5);
     s.validate().expect("a valid swath scenario");
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let truth = dir.path().join("truth.csv");
-    let opts = FlySimOptions {
-        speed: ACCURACY_SPEED,
-        truth: Some(truth.clone()),
-        ..Default::default()
-    };
-    let (session, sim) = fly(&s, opts, &out);
-    assert!(session.finished, "live reached t_end");
+    let (dir, out, truth, session, sim) = fly_with_truth(&s);
     // Every reading the fleet sent is one live took as a swath reading: none is an
     // unknown name, none out of order (five share each sample's time).
     let sent: usize = sim.readings_sent.iter().sum();
@@ -1585,14 +1590,7 @@ fn a_swath_scanner_flies_live_as_in_the_closed_loop() {
         run.summary.concentration_error_integral,
     );
     eprintln!("live swath: ∫‖θ−θ̂‖ = {it:.4}, ∫‖c−ĉ‖ = {ic:.2}; run: {rt:.4}, {rc:.2}");
-    assert!(
-        (it - rt).abs() <= 0.05 * rt,
-        "∫‖θ−θ̂‖: live {it} vs run {rt}"
-    );
-    assert!(
-        (ic - rc).abs() <= 0.05 * rc,
-        "∫‖c−ĉ‖: live {ic} vs run {rc}"
-    );
+    assert_within_5_percent((it, ic), (rt, rc));
     // The bound tells the sensors apart: the point sensor's closed loop on the same
     // scenario is outside it (so a live that read one point per UAV would fail).
     let mut point = s.clone();

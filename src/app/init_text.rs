@@ -134,22 +134,25 @@ fn process(s: &mut String, x: &Text) {
 fn estimation(s: &mut String, x: &Text) {
     let o = &x.o;
     let d_xy = x.gamma as f64 * x.grid.h;
-    // The localized P3's radius a 200 m swath needs on this grid (`Footprint::reach_nodes`).
-    let reach = crate::sensing::Footprint::Swath {
-        width_m: 200.0,
-        samples: 5,
-    }
-    .reach_nodes(x.grid.h);
+    // The swath the hint offers (response_5km_swath.toml's scanner) and the localized
+    // P3's radius it needs on this grid (`Footprint::reach_nodes`), at least the default.
+    let (swath_m, swath_samples) = (200.0, 5);
+    let swath = crate::sensing::Footprint::Swath {
+        width_m: swath_m,
+        samples: swath_samples,
+    };
+    let radius = swath
+        .reach_nodes(x.grid.h)
+        .max(crate::estimation::DEFAULT_LOCALIZATION_RADIUS);
     let _ = writeln!(
         s,
         "[sensing]   # an IR/UV scanner: RESULTS.md measures these on response_5km.toml\n\
-         model = \"four_row\"     # or a line scanner across the track: model = \"swath\", swath_m = 200.0 (m), swath_samples = 5,\n\
-         \x20                      # with observer.localization_radius = {} or more (the nodes one sample reads)\n\
+         model = \"four_row\"     # or a line scanner across the track: model = \"swath\", swath_m = {swath_m:.1} (m), swath_samples = {swath_samples},\n\
+         \x20                      # with observer.localization_radius = {radius} or more (the nodes one sample reads)\n\
          noise_std = 0.01       # g/m^2: the floor on clean water\n\
          noise_relative = 0.1   # 10 % of the reading\n\
          dropout = 0.05         # 5 % of the samples lost\n\
-         seed = 1\n",
-        reach.max(4)
+         seed = 1\n"
     );
     let leak = if o.incident {
         format!(

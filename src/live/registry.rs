@@ -85,8 +85,9 @@ pub struct Vehicle {
     pub readings: BTreeMap<usize, Sample>,
     /// Vehicle time of the last reading (s) and its node.
     pub last_reading: Option<(f64, usize)>,
-    /// Vehicle time of the last reading of each index across a swath (s); one entry
-    /// for a point sensor. A reading no later than its index's last is out of order.
+    /// Vehicle time of the last reading of each index across a swath (s; −∞ before
+    /// the first), one entry per reading of a sample (`Session::new` sizes it). A
+    /// reading no later than its index's last is out of order.
     pub last_reading_of: Vec<f64>,
     /// Node of the first reading.
     pub first_reading_node: Option<usize>,

@@ -256,9 +256,6 @@ impl Session {
         let node = (t / self.dt).round() as usize;
         let samples = self.sensor.rows_per_sensor();
         let v = &mut self.vehicles[link];
-        if v.last_reading_of.len() != samples {
-            v.last_reading_of = vec![f64::NEG_INFINITY; samples];
-        }
         let tj = v.last_reading_of[j];
         if t <= tj {
             return self.reject(

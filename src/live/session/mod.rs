@@ -149,7 +149,12 @@ impl Session {
             tick_every: every(s.costmap.dt_plan),
             quad_every: every(s.costmap.quadrature_dt),
             record_every: every(s.strategies.record_dt),
-            vehicles: (0..nv).map(|_| Vehicle::default()).collect(),
+            vehicles: (0..nv)
+                .map(|_| Vehicle {
+                    last_reading_of: vec![f64::NEG_INFINITY; sensor.rows_per_sensor()],
+                    ..Vehicle::default()
+                })
+                .collect(),
             counters: Counters::default(),
             cost: GramianCost {
                 sensor,
