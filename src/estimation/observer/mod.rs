@@ -67,7 +67,8 @@ pub enum ObserverError {
     NotPositiveDefinite { t: f64, lambda_min: f64 },
     #[error("observer: non-finite estimate at t = {t} s ({what})")]
     NonFinite { t: f64, what: &'static str },
-    #[error("observer: eigen-decomposition failed at t = {t} s ({what})")]
+    /// A Cholesky (`S`, `Σ_θ⁻¹`) or symmetric eigen (`γ ΨᵀCᵀCΨ`) factorization failed.
+    #[error("observer: the factorization of {what} failed at t = {t} s")]
     Decomposition { t: f64, what: &'static str },
 }
 
