@@ -12,6 +12,7 @@ use spillsense::process::{integrate, Operators, ProcessModel};
 use spillsense::scenario::{Scenario, StrategyKind};
 use spillsense::sensing::{Footprint, MeasurementMatrix};
 use spillsense::simulation::RunOptions;
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// The paper scenario under `kalman`, with a noisy sensor.
 fn kalman_paper(noise_std: f64) -> Scenario {
@@ -286,8 +287,16 @@ fn kalman_is_invariant_to_the_units_of_c_and_theta() {
     );
 }
 
-/// The `(θ̂, σ, λ)` of the `timeseries.csv` row at `t`, read back from the text.
-fn bars_at(csv: &str, t: f64, p: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+/// The `timeseries.csv` row at `t`, read back from the text.
+struct Bars {
+    hat: Vec<f64>,
+    std: Vec<f64>,
+    lambda: Vec<f64>,
+    dof: Vec<f64>,
+    model_std: Vec<f64>,
+}
+
+fn bars_at(csv: &str, t: f64, p: usize) -> Bars {
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: String| head.iter().position(|h| *h == name).unwrap();
@@ -300,7 +309,13 @@ fn bars_at(csv: &str, t: f64, p: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
             .map(|i| row[col(format!("{stem}_{i}"))].parse().unwrap())
             .collect()
     };
-    (get("theta_hat"), get("theta_std"), get("theta_var_factor"))
+    Bars {
+        hat: get("theta_hat"),
+        std: get("theta_std"),
+        lambda: get("theta_var_factor"),
+        dof: get("theta_var_dof"),
+        model_std: get("theta_model_std"),
+    }
 }
 
 /// The fraction of `i` with `|θ̂ᵢ − θᵢ| ≤ 2 sᵢ`.
@@ -314,10 +329,12 @@ fn held(theta: &[f64], hat: &[f64], s: &[f64]) -> f64 {
     n as f64 / theta.len() as f64
 }
 
-/// `theta_model_coverage_*` is the coverage of the model's own `σᵢ`: recomputed here
-/// from the time series as `σᵢ / √max(1, λᵢ)`, it is what the summary says; the
-/// widened bars hold at least as often; and `theta_error_bars = "model"` reports those
-/// same bars with the same estimate (the widening moves neither `θ̂` nor `Λ`).
+/// `theta_model_coverage_*` is the coverage of the model's own `σᵢ`, and the reported
+/// bars are those `σᵢ` widened by `√λᵢ` exactly where the score test rejects the model
+/// at `α = 0.05`: recomputed here from the time series' `λᵢ` and `νᵢ` with `statrs`'
+/// χ² quantile, they are what the summary says; the widened bars hold at least as
+/// often; and `theta_error_bars = "model"` reports the model's bars with the same
+/// estimate (the widening moves neither `θ̂` nor `Λ`).
 #[test]
 fn the_model_coverage_is_the_coverage_of_the_bars_before_widening() {
     let mut s = kalman_paper(0.01);
@@ -335,13 +352,32 @@ fn the_model_coverage_is_the_coverage_of_the_bars_before_widening() {
         (600.0, sm.theta_coverage_t600, sm.theta_model_coverage_t600),
         (610.0, sm.theta_coverage_end, sm.theta_model_coverage_end),
     ] {
-        let (hat, std, lambda) = bars_at(&cal.collected.csv, t, p);
-        let model_std: Vec<f64> = std
-            .iter()
-            .zip(&lambda)
-            .map(|(s, l)| s / l.max(1.0).sqrt())
-            .collect();
-        println!("t = {t}: θ {theta:?}, θ̂ {hat:?}, σ {std:?}, λ {lambda:?}; coverage {reported:?} / model {model:?}");
+        let Bars {
+            hat,
+            std,
+            lambda,
+            dof,
+            model_std,
+        } = bars_at(&cal.collected.csv, t, p);
+        println!("t = {t}: θ {theta:?}, θ̂ {hat:?}, σ {std:?}, λ {lambda:?}, ν {dof:?}; coverage {reported:?} / model {model:?}");
+        for i in 0..p {
+            let rejects = dof[i] > 0.0
+                && dof[i] * lambda[i] > ChiSquared::new(dof[i]).unwrap().inverse_cdf(0.95);
+            let expected = if rejects {
+                model_std[i] * lambda[i].max(1.0).sqrt()
+            } else {
+                model_std[i]
+            };
+            // The CSV holds each number to its shortest exact `{:e}` form.
+            assert!(
+                (std[i] - expected).abs() <= 1e-12 * expected,
+                "θ_{}: σ {} against {expected} (λ {}, ν {}, rejects {rejects})",
+                i + 1,
+                std[i],
+                lambda[i],
+                dof[i]
+            );
+        }
         // The CSV's numbers are the summary's: the same test, exactly.
         assert_eq!(reported, Some(held(&theta, &hat, &std)), "reported at {t}");
         assert_eq!(model, Some(held(&theta, &hat, &model_std)), "model at {t}");
@@ -368,4 +404,20 @@ fn the_model_coverage_is_the_coverage_of_the_bars_before_widening() {
     assert_eq!(ms.theta_coverage_t600, ms.theta_model_coverage_t600);
     assert_eq!(ms.theta_coverage_end, sm.theta_model_coverage_end);
     assert_eq!(ms.theta_coverage_t600, sm.theta_model_coverage_t600);
+}
+
+/// The score test's level is a probability: 0, 1, and what lies outside or is not a
+/// number are refused at load, naming the key and why.
+#[test]
+fn a_score_test_level_outside_zero_to_one_is_refused_naming_the_key() {
+    for alpha in [0.0, 1.0, -0.1, 1.5, f64::NAN] {
+        let mut s = kalman_paper(0.01);
+        s.observer.score_test_alpha = alpha;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("observer.score_test_alpha"), "{alpha}: {e}");
+        assert!(e.contains("probability"), "{alpha}: {e}");
+    }
+    let mut s = kalman_paper(0.01);
+    s.observer.score_test_alpha = 0.01;
+    s.validate().unwrap();
 }

@@ -68,6 +68,10 @@ impl Observe for Collector {
         h.extend((1..=info.n_theta).map(|i| format!("theta_std_{i}")));
         // λᵢ: how much the data widened the model's σ (1: not at all).
         h.extend((1..=info.n_theta).map(|i| format!("theta_var_factor_{i}")));
+        // νᵢ: the effective number of score blocks behind λᵢ (0: none yet).
+        h.extend((1..=info.n_theta).map(|i| format!("theta_var_dof_{i}")));
+        // The model's own σ(θ̂ᵢ), g s⁻¹: theta_std_i where the score test kept it.
+        h.extend((1..=info.n_theta).map(|i| format!("theta_model_std_{i}")));
         self.csv = record_line(&h);
         self.theta_err = vec![Vec::new(); info.n_theta];
         self.plan_log = crate::rundir::plans_header();
@@ -116,6 +120,8 @@ impl Observe for Collector {
         ]);
         f.extend(r.theta_std.iter().map(|v| format!("{v:e}")));
         f.extend(r.theta_variance_factor.iter().map(|v| format!("{v:e}")));
+        f.extend(r.theta_variance_dof.iter().map(|v| format!("{v:e}")));
+        f.extend(r.theta_model_std.iter().map(|v| format!("{v:e}")));
         self.csv.push_str(&record_line(&f));
         self.fields.step(r);
     }

@@ -5,7 +5,8 @@
 //! back to the same `f64`), so reading and writing a `runs.csv` again gives the same
 //! bytes: [`super::merge_shards`] relies on that. Missing values (a metric at a time
 //! past the horizon) are empty fields; `final_theta_hat`, `final_theta_std` and
-//! `final_theta_model_std` are `;`-separated.
+//! `final_theta_model_std` are `;`-separated, and so is `final_current_gain` (`k_r;k_i`,
+//! empty where the gain is not estimated).
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -18,7 +19,7 @@ use crate::simulation::Metric;
 
 /// The columns of `runs.csv` before and after the metrics ([`Metric::all`], in order).
 const RUNS_HEAD: [&str; 2] = ["strategy", "seed"];
-const RUNS_TAIL: [&str; 7] = [
+const RUNS_TAIL: [&str; 8] = [
     "plans",
     "plans_optimal",
     "plans_failed",
@@ -26,6 +27,7 @@ const RUNS_TAIL: [&str; 7] = [
     "final_theta_hat",
     "final_theta_std",
     "final_theta_model_std",
+    "final_current_gain",
 ];
 
 /// Every column of `runs.csv`.
@@ -115,6 +117,7 @@ pub fn runs_csv(rows: &[SweepRow]) -> String {
             &r.final_theta_hat,
             &r.final_theta_std,
             &r.final_theta_model_std,
+            &r.final_current_gain,
         ] {
             let th: Vec<String> = v.iter().map(f64::to_string).collect();
             f.push(th.join(";"));
@@ -228,6 +231,7 @@ pub(crate) fn parse_runs_csv(text: &str, path: &Path) -> Result<Vec<SweepRow>, A
                 final_theta_hat: list(k + 4)?,
                 final_theta_std: list(k + 5)?,
                 final_theta_model_std: list(k + 6)?,
+                final_current_gain: list(k + 7)?,
             })
         })
         .collect()
@@ -286,6 +290,11 @@ mod tests {
             final_theta_hat: vec![0.5, -2.0, 1e300],
             final_theta_std: vec![0.25, f64::MIN_POSITIVE, 3.0],
             final_theta_model_std: vec![0.125, 1e-300, 3.0],
+            final_current_gain: if seed == 0 {
+                vec![1.25, -0.5]
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -299,12 +308,12 @@ mod tests {
              theta_time_to_10pct_all,theta_coverage_t600,theta_coverage_end,\
              theta_model_coverage_t600,theta_model_coverage_end,\
              plans,plans_optimal,plans_failed,limit_steps,final_theta_hat,\
-             final_theta_std,final_theta_model_std\n"
+             final_theta_std,final_theta_model_std,final_current_gain\n"
         ));
         // The format the hand-written writer had: Display numbers, empty None.
         let line = text.lines().nth(1).unwrap();
         let expected = format!(
-            "adaptive:log_det,0,0.1,0.0000001,12345.678,1,,{},,600.5,,0.6666666666666666,0.25,,3,2,1,0,0.5;-2;{},0.25;{};3,0.125;{};3",
+            "adaptive:log_det,0,0.1,0.0000001,12345.678,1,,{},,600.5,,0.6666666666666666,0.25,,3,2,1,0,0.5;-2;{},0.25;{};3,0.125;{};3,1.25;-0.5",
             f64::MIN_POSITIVE,
             1e300,
             f64::MIN_POSITIVE,

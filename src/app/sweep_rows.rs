@@ -20,6 +20,9 @@ pub struct SweepRow {
     /// with `final_theta_hat` and the truth they give each run's scaled errors.
     pub final_theta_std: Vec<f64>,
     pub final_theta_model_std: Vec<f64>,
+    /// The estimated gain `[k_r, k_i]` on the observer's current at the end
+    /// (`observer.current_gain_std`), dimensionless; empty where it is not estimated.
+    pub final_current_gain: Vec<f64>,
 }
 
 /// One row of `timing.csv` (wall-clock facts, not reproducible).
@@ -47,6 +50,7 @@ impl SweepRow {
             final_theta_hat: s.final_theta_hat.clone(),
             final_theta_std: s.final_theta_std.clone(),
             final_theta_model_std: s.final_theta_model_std.clone(),
+            final_current_gain: s.final_current_gain.map_or_else(Vec::new, |k| k.to_vec()),
         }
     }
 

@@ -142,6 +142,11 @@ impl CurrentGain {
         }
         obs.theta_hat[p] = 0.0;
         obs.theta_hat[p + 1] = 0.0;
+        if let Some(f) = obs.theta_filter.as_mut() {
+            let mut shift = vec![0.0; p + 2];
+            shift[p..].copy_from_slice(&dk);
+            f.recentre(&shift);
+        }
         self.k[0] += dk[0];
         self.k[1] += dk[1];
         true

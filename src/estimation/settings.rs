@@ -81,6 +81,12 @@ pub struct ObserverSettings {
     /// correlated readings of one pass fall in one block; short enough for tens of
     /// blocks in a run.
     pub score_block_s: f64,
+    /// The false-alarm probability of the score test for `calibrated` error bars,
+    /// dimensionless: a bar is widened only where its variance factor exceeds the
+    /// `1 − α` quantile of its `χ²` spread under the model (`estimation::two_stage`).
+    /// 0.05, the conventional level: when the model is right, 95 % of the bars are
+    /// the model's.
+    pub score_test_alpha: f64,
     /// When the leaks began, s of mission time (≤ 0), as the incident report gives it
     /// (a collision's time, an AIS track that stops). The observer then starts from
     /// `Ψ(0)` of the leaks since then (`process::open_loop_psi`), so the oil already on
@@ -131,6 +137,7 @@ impl Default for ObserverSettings {
             theta_prior_std: None,
             theta_error_bars: ErrorBars::Calibrated,
             score_block_s: 60.0,
+            score_test_alpha: 0.05,
             leak_start: None,
             forecast: None,
             current_gain_std: None,
@@ -192,6 +199,13 @@ impl ObserverSettings {
                     format!("must be at most 1e150 (its square must stay finite), got {v:?}"),
                 ));
             }
+        }
+        let a = self.score_test_alpha;
+        if !(a.is_finite() && a > 0.0 && a < 1.0) {
+            return Err(FieldError::new(
+                "score_test_alpha",
+                format!("must be a probability strictly between 0 and 1, got {a}"),
+            ));
         }
         if let Some(t) = self.leak_start {
             if !(t.is_finite() && t <= 0.0) {

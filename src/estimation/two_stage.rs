@@ -38,13 +38,33 @@
 //!
 //! Model errors are correlated in time (one pass over a plume sees one mis-placed
 //! slick), so the scores are summed over blocks of `block_s` seconds (batch means):
-//! `Uᵢ = Σ_block uᵢ`, `Wᵢ = Σ_block wᵢ`, and `E[Uᵢ²] = Wᵢ` under the model because its
-//! innovations are white. The variance factor of θᵢ is `λᵢ = Σ Uᵢ² / Σ Wᵢ` over the
-//! closed blocks, and the reported standard deviation `σᵢ √max(1, λᵢ)`: never tighter
-//! than the model's, wider by as much as the data disagree with it. `θ̂` and `Λ`, and
-//! so the estimate and the cost map's prior, do not change.
+//! `U_b = Σ_block u`, `W_b = Σ_block (Λ − Λ Λ'⁻¹ Λ)` (the scores' covariance, full
+//! `N_θ × N_θ`), and `E[U_b U_bᵀ] = W_b` under the model because its innovations are
+//! white.
+//!
+//! A score is not an error, though: `θ̂ − θ ≈ Σ_θ Σ_b U_b`, so a misfit that looks like a
+//! change of θ₃ alone puts score on θ₁ wherever their columns overlap (ship C's plume
+//! beside ship A's) and none on `θ̂₁`. The variance factor of `θ̂ᵢ` is therefore taken
+//! on the scores mapped to its error, as the sandwich (robust, Huber–White)
+//! covariance `Σ_θ (Σ_b U_b U_bᵀ) Σ_θ` does, over its model value:
+//!
+//! ```text
+//! a_b = (Σ_θ U_b)ᵢ,   v_b = (Σ_θ W_b Σ_θ)ᵢᵢ,   λᵢ = Σ a_b² / Σ v_b,   νᵢ = (Σ v_b)² / Σ v_b²
+//! ```
+//!
+//! over the closed blocks, with the current `Σ_θ`. Under the model each `a_b` is
+//! `N(0, v_b)`, so `νᵢ λᵢ` is spread as `χ²` on `νᵢ` degrees of freedom (Satterthwaite's
+//! effective number of blocks: a few where a source was crossed a few times).
+//!
+//! The reported standard deviation is `σᵢ √λᵢ` where the data reject the model,
+//! `νᵢ λᵢ > χ²_{νᵢ}(1 − α)`, and the model's `σᵢ` where they do not: never tighter than
+//! the model's, and no wider when the model is right but for the test's false alarms
+//! (`α`, `observer.score_test_alpha`). Widening by `max(1, λᵢ)` instead would widen
+//! every bar whose `λᵢ` fell above 1 by chance, about half of them. `θ̂` and `Λ`, and so
+//! the estimate and the cost map's prior, do not change.
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, MatRef, Side};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// `Λ += Hᵀ S⁻¹ H`, with `S` given by its Cholesky factor; returns `S⁻¹ H` (`m × N_θ`).
 pub fn add_information(
@@ -67,36 +87,72 @@ pub struct ThetaFilter {
     pub scores: Option<ScoreCheck>,
 }
 
-/// Batch means of θ's scores over blocks of `block_s` seconds (module docs).
+/// Batch sums of the readings' scores over blocks of `block_s` seconds (module docs).
 #[derive(Clone, Debug)]
 pub struct ScoreCheck {
     /// Block length, s.
     pub block_s: f64,
+    /// `α`, the score test's false-alarm probability (module docs).
+    pub alpha: f64,
     /// Start of the open block, s; `None` before the first update.
     start: Option<f64>,
-    /// `Uᵢ`, `Wᵢ` of the open block (unit of θ⁻¹ and θ⁻²).
-    u: Vec<f64>,
-    w: Vec<f64>,
-    /// `Σ Uᵢ²` and `Σ Wᵢ` over the closed blocks.
-    sum_u2: Vec<f64>,
-    sum_w: Vec<f64>,
+    /// `B` (unit of θ⁻¹) and `M` (θ⁻², `N_θ × N_θ`) of the open block.
+    b: Vec<f64>,
+    m: Mat<f64>,
+    /// `(B_b, M_b)` of the closed blocks: `N_θ + N_θ²` numbers a block, a few kB an
+    /// hour at one block a minute.
+    closed: Vec<(Vec<f64>, Mat<f64>)>,
 }
 
-impl ScoreCheck {
-    pub fn new(p: usize, block_s: f64) -> Self {
-        Self {
-            block_s,
-            start: None,
-            u: vec![0.0; p],
-            w: vec![0.0; p],
-            sum_u2: vec![0.0; p],
-            sum_w: vec![0.0; p],
+/// The variance check of one parameter's error bar (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VarianceFactor {
+    /// `λᵢ`, dimensionless: 1 in expectation under the model.
+    pub lambda: f64,
+    /// `νᵢ`, its effective number of blocks: `λᵢ` is spread as `χ²_ν / ν` under
+    /// the model.
+    pub dof: f64,
+}
+
+impl VarianceFactor {
+    /// Whether the data reject the model's bar at level `alpha`: `ν λ` above the
+    /// `1 − α` quantile of `χ²_ν` (module docs). Never with no block (`ν = 0`).
+    pub fn rejects(&self, alpha: f64) -> bool {
+        if !(self.dof > 0.0 && self.lambda.is_finite()) {
+            return false;
+        }
+        match ChiSquared::new(self.dof) {
+            Ok(chi2) => self.dof * self.lambda > chi2.inverse_cdf(1.0 - alpha),
+            Err(_) => false,
         }
     }
 
-    /// Add one update's scores at time `t`, closing the open block first when `t` is
-    /// `block_s` or more past its start.
-    fn add(&mut self, t: f64, u: &[f64], w: &[f64]) {
+    /// The factor applied to the model's variance: `λ` where the test rejects the
+    /// model, 1 where it does not.
+    pub fn widening(&self, alpha: f64) -> f64 {
+        if self.rejects(alpha) {
+            self.lambda.max(1.0)
+        } else {
+            1.0
+        }
+    }
+}
+
+impl ScoreCheck {
+    pub fn new(p: usize, block_s: f64, alpha: f64) -> Self {
+        Self {
+            block_s,
+            alpha,
+            start: None,
+            b: vec![0.0; p],
+            m: Mat::zeros(p, p),
+            closed: Vec::new(),
+        }
+    }
+
+    /// Add one update's `b = Hᵀ S⁻¹ e` and `M = Hᵀ S⁻¹ H` at time `t`, closing the
+    /// open block first when `t` is `block_s` or more past its start.
+    fn add(&mut self, t: f64, b: &[f64], m: MatRef<'_, f64>) {
         match self.start {
             Some(t0) if t - t0 >= self.block_s - 1e-9 => {
                 self.close();
@@ -105,28 +161,69 @@ impl ScoreCheck {
             None => self.start = Some(t),
             _ => {}
         }
-        for i in 0..u.len() {
-            self.u[i] += u[i];
-            self.w[i] += w[i];
+        for i in 0..b.len() {
+            self.b[i] += b[i];
         }
+        self.m += m;
     }
 
     fn close(&mut self) {
-        for i in 0..self.u.len() {
-            self.sum_u2[i] += self.u[i] * self.u[i];
-            self.sum_w[i] += self.w[i];
-            self.u[i] = 0.0;
-            self.w[i] = 0.0;
-        }
+        let p = self.b.len();
+        let b = std::mem::replace(&mut self.b, vec![0.0; p]);
+        let m = std::mem::replace(&mut self.m, Mat::zeros(p, p));
+        self.closed.push((b, m));
     }
 
-    /// `λᵢ = Σ Uᵢ² / Σ Wᵢ` over the closed blocks (dimensionless; 1 where θᵢ has had
-    /// no information yet).
-    pub fn factors(&self) -> Vec<f64> {
-        self.sum_u2
-            .iter()
-            .zip(&self.sum_w)
-            .map(|(&u2, &w)| if w > 0.0 { u2 / w } else { 1.0 })
+    /// The parameters' origin moved: `θ_new = θ_old − shift` (`current_gain`'s
+    /// fold). `e − H θ` is unchanged when `B` takes `− M shift`.
+    fn recentre(&mut self, shift: &[f64]) {
+        let p = shift.len();
+        let move_b = |b: &mut Vec<f64>, m: &Mat<f64>| {
+            for i in 0..p {
+                b[i] -= (0..p).map(|j| m[(i, j)] * shift[j]).sum::<f64>();
+            }
+        };
+        for (b, m) in self.closed.iter_mut() {
+            move_b(b, m);
+        }
+        move_b(&mut self.b, &self.m);
+    }
+
+    /// `(λᵢ, νᵢ)` over the closed blocks at `θ̂` with `Σ_θ` (module docs): λ = 1,
+    /// ν = 0 where θᵢ has had no information yet.
+    pub fn factors(&self, theta_hat: &[f64], sigma: MatRef<'_, f64>) -> Vec<VarianceFactor> {
+        let p = self.b.len();
+        let (mut a2, mut v, mut v2) = (vec![0.0; p], vec![0.0; p], vec![0.0; p]);
+        for (b, m) in &self.closed {
+            // S_b = B_b − M_b θ̂; a_b = Σ_θ S_b; v_b = diag(Σ_θ (M_b − M_b Σ_θ M_b) Σ_θ).
+            let s_b = Mat::from_fn(p, 1, |i, _| {
+                b[i] - (0..p).map(|j| m[(i, j)] * theta_hat[j]).sum::<f64>()
+            });
+            let a = sigma * &s_b;
+            let x = sigma * m;
+            let xs = &x * sigma;
+            let xxs = &x * &xs;
+            for i in 0..p {
+                let vb = xs[(i, i)] - xxs[(i, i)];
+                a2[i] += a[(i, 0)] * a[(i, 0)];
+                v[i] += vb;
+                v2[i] += vb * vb;
+            }
+        }
+        (0..p)
+            .map(|i| {
+                if v[i] > 0.0 {
+                    VarianceFactor {
+                        lambda: a2[i] / v[i],
+                        dof: v[i] * v[i] / v2[i],
+                    }
+                } else {
+                    VarianceFactor {
+                        lambda: 1.0,
+                        dof: 0.0,
+                    }
+                }
+            })
             .collect()
     }
 }
@@ -160,10 +257,10 @@ impl ThetaFilter {
     }
 
     /// As [`Self::new`], reporting error bars calibrated on the scores' batch means
-    /// over blocks of `block_s` seconds (module docs).
-    pub fn calibrated(p: usize, prior_std: f64, block_s: f64) -> Self {
+    /// over blocks of `block_s` seconds, tested at level `alpha` (module docs).
+    pub fn calibrated(p: usize, prior_std: f64, block_s: f64, alpha: f64) -> Self {
         Self {
-            scores: Some(ScoreCheck::new(p, block_s)),
+            scores: Some(ScoreCheck::new(p, block_s, alpha)),
             ..Self::new(p, prior_std)
         }
     }
@@ -187,7 +284,6 @@ impl ThetaFilter {
             "H has {p} columns, θ̂ {} entries",
             theta_hat.len()
         );
-        let prior = self.scores.is_some().then(|| self.info.clone());
         let sih = add_information(&mut self.info, h, s_llt);
         // g = Hᵀ S⁻¹ (e − H θ̂) = (S⁻¹H)ᵀ (e − H θ̂).
         let mut g = Mat::<f64>::zeros(p, 1);
@@ -205,29 +301,59 @@ impl ThetaFilter {
         for j in 0..p {
             theta_hat[j] += d[(j, 0)];
         }
-        if let (Some(sc), Some(l0)) = (self.scores.as_mut(), prior) {
-            // u = Λ d, w = diag(Λ − Λ Λ'⁻¹ Λ) with Λ the prior information.
-            let u: Vec<f64> = (0..p)
-                .map(|i| (0..p).map(|j| l0[(i, j)] * d[(j, 0)]).sum())
+        if let Some(sc) = self.scores.as_mut() {
+            // b = Hᵀ S⁻¹ e = (S⁻¹H)ᵀ e and M = Hᵀ S⁻¹ H.
+            let b: Vec<f64> = (0..p)
+                .map(|j| (0..m).map(|k| sih[(k, j)] * e[k]).sum())
                 .collect();
-            let x = llt.solve(l0.as_ref());
-            let w: Vec<f64> = (0..p)
-                .map(|i| {
-                    let v = l0[(i, i)] - (0..p).map(|j| l0[(i, j)] * x[(j, i)]).sum::<f64>();
-                    v.max(0.0)
-                })
-                .collect();
-            sc.add(t, &u, &w);
+            let mut mk = h.transpose() * &sih;
+            // Symmetric up to round-off; keep it exactly so.
+            for i in 0..p {
+                for j in 0..i {
+                    let v = 0.5 * (mk[(i, j)] + mk[(j, i)]);
+                    mk[(i, j)] = v;
+                    mk[(j, i)] = v;
+                }
+            }
+            sc.add(t, &b, mk.as_ref());
         }
         Ok(())
     }
 
     /// `λᵢ`, the variance factors of the error bars (module docs); all 1 without the
     /// score check.
-    pub fn variance_factors(&self) -> Vec<f64> {
-        match &self.scores {
-            Some(sc) => sc.factors(),
-            None => vec![1.0; self.info.nrows()],
+    pub fn variance_factors(&self, theta_hat: &[f64]) -> Vec<f64> {
+        self.variance_checks(theta_hat)
+            .iter()
+            .map(|f| f.lambda)
+            .collect()
+    }
+
+    /// `(λᵢ, νᵢ)` of the error bars (module docs); λ = 1, ν = 0 without the score
+    /// check or where `Λ` is not positive definite.
+    pub fn variance_checks(&self, theta_hat: &[f64]) -> Vec<VarianceFactor> {
+        let none = VarianceFactor {
+            lambda: 1.0,
+            dof: 0.0,
+        };
+        match (&self.scores, self.sigma()) {
+            (Some(sc), Some(sigma)) => sc.factors(theta_hat, sigma.as_ref()),
+            _ => vec![none; self.info.nrows()],
+        }
+    }
+
+    /// The parameters' origin moved, `θ_new = θ_old − shift` (`current_gain`'s fold):
+    /// the score check's past blocks follow.
+    #[track_caller]
+    pub fn recentre(&mut self, shift: &[f64]) {
+        assert_eq!(
+            shift.len(),
+            self.info.nrows(),
+            "shift of {} parameters",
+            shift.len()
+        );
+        if let Some(sc) = self.scores.as_mut() {
+            sc.recentre(shift);
         }
     }
 
@@ -244,13 +370,14 @@ impl ThetaFilter {
         }
     }
 
-    /// The reported `σᵢ √max(1, λᵢ)` (module docs): the model's `σᵢ` without the score
-    /// check.
-    pub fn std(&self) -> Vec<f64> {
+    /// The reported `σᵢ √λᵢ` where the score test rejects the model and `σᵢ` where it
+    /// does not (module docs): the model's `σᵢ` without the score check.
+    pub fn std(&self, theta_hat: &[f64]) -> Vec<f64> {
+        let alpha = self.scores.as_ref().map_or(1.0, |s| s.alpha);
         self.model_std()
             .iter()
-            .zip(self.variance_factors())
-            .map(|(s, l)| s * l.max(1.0).sqrt())
+            .zip(self.variance_checks(theta_hat))
+            .map(|(s, c)| s * c.widening(alpha).sqrt())
             .collect()
     }
 }
@@ -268,7 +395,7 @@ mod tests {
         let theta = [3.0, -1.0];
         let s = 0.5;
         let noise = Normal::new(0.0, k * s).unwrap();
-        let mut f = ThetaFilter::calibrated(2, 100.0, block_s);
+        let mut f = ThetaFilter::calibrated(2, 100.0, block_s, 0.05);
         let mut th = vec![0.0; 2];
         let s_llt = Mat::from_fn(1, 1, |_, _| s * s).llt(Side::Lower).unwrap();
         for i in 0..n {
@@ -277,7 +404,7 @@ mod tests {
             f.update(i as f64, &mut th, &e, h.as_ref(), &s_llt).unwrap();
         }
         let err = th.iter().zip(theta).map(|(a, b)| a - b).collect();
-        (f.variance_factors(), err, f.model_std())
+        (f.variance_factors(&th), err, f.model_std())
     }
 
     /// Under the model the variance factor is 1, and with noise `k` times the model's
@@ -315,7 +442,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let s = 0.5;
         let noise = Normal::new(0.0, s).unwrap();
-        let mut f = ThetaFilter::calibrated(1, 100.0, 10.0);
+        let mut f = ThetaFilter::calibrated(1, 100.0, 10.0, 0.05);
         let mut th = vec![0.0];
         let s_llt = Mat::from_fn(1, 1, |_, _| s * s).llt(Side::Lower).unwrap();
         let mut offset = 0.0;
@@ -329,7 +456,185 @@ mod tests {
         }
         // Per block of 10 equal-weight readings: Var(Σ v) = 10 s² + 100 s² against the
         // model's 10 s², so λ → 11 (less the share the estimate absorbs).
-        let l = f.variance_factors()[0];
+        let l = f.variance_factors(&th)[0];
         assert!(l > 8.0 && l < 14.0, "λ = {l}");
+    }
+
+    /// A misfit that only moves θ₂ (θ₂ drifts by `δ_b ~ N(0, τ²)` from block to
+    /// block) puts score on θ₁ too when their columns are correlated, but not error
+    /// on `θ̂₁`. The factors must follow the error of each `θ̂ᵢ`, not its score: they
+    /// are compared with the exact variance of the estimate under the true noise,
+    /// computed here from the readings' `H` by the batch formula
+    /// `Λ⁻¹ (Σₖ hₖhₖᵀ/s² + τ² Σ_b m_b m_bᵀ) Λ⁻¹`, `m_b = Σ_{k∈b} hₖ hₖ₂ / s²`, over its
+    /// model value `Λ⁻¹`. 400 blocks give `λ` a relative spread of `√(2/ν)`: the
+    /// tolerance is four of them.
+    #[test]
+    fn the_factors_follow_the_error_of_each_estimate_not_its_score() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (s, tau, block) = (0.5, 1.0, 10);
+        let noise = Normal::new(0.0, s).unwrap();
+        let drift = Normal::new(0.0, tau).unwrap();
+        let theta = [3.0, -1.0];
+        let mut f = ThetaFilter::calibrated(2, 1e4, block as f64, 0.05);
+        let mut th = vec![0.0; 2];
+        let s_llt = Mat::from_fn(1, 1, |_, _| s * s).llt(Side::Lower).unwrap();
+        let mut info = Mat::<f64>::zeros(2, 2);
+        let mut meat = Mat::<f64>::zeros(2, 2);
+        let mut m_b = [0.0; 2];
+        let mut delta = 0.0;
+        let n = 4000;
+        for k in 0..n {
+            if k % block == 0 {
+                delta = drift.sample(&mut rng);
+            }
+            let a: f64 = rng.random_range(-1.0..1.0);
+            let b: f64 = rng.random_range(-1.0..1.0);
+            let h = [a, a + 0.3 * b];
+            let hm = Mat::from_fn(1, 2, |_, j| h[j]);
+            let e = [h[0] * theta[0] + h[1] * (theta[1] + delta) + noise.sample(&mut rng)];
+            f.update(k as f64, &mut th, &e, hm.as_ref(), &s_llt)
+                .unwrap();
+            for i in 0..2 {
+                m_b[i] += h[i] * h[1] / (s * s);
+                for j in 0..2 {
+                    info[(i, j)] += h[i] * h[j] / (s * s);
+                    meat[(i, j)] += h[i] * h[j] / (s * s);
+                }
+            }
+            if (k + 1) % block == 0 {
+                for i in 0..2 {
+                    for j in 0..2 {
+                        meat[(i, j)] += tau * tau * m_b[i] * m_b[j];
+                    }
+                }
+                m_b = [0.0; 2];
+            }
+        }
+        let sigma = info.llt(Side::Lower).unwrap().inverse();
+        let truth = &sigma * &meat * &sigma;
+        let checks = f.variance_checks(&th);
+        for i in 0..2 {
+            let exact = truth[(i, i)] / sigma[(i, i)];
+            let c = checks[i];
+            let tol = 4.0 * (2.0 / c.dof).sqrt();
+            assert!(
+                (c.lambda / exact - 1.0).abs() < tol,
+                "θ_{}: λ = {}, exact {exact}, ν = {}",
+                i + 1,
+                c.lambda,
+                c.dof
+            );
+        }
+        // The case is one where the scores mislead: the variance factor of each
+        // parameter's own score, `Σ_b (B_b − M_b θ̂)ᵢ² / Σ_b (M_b)ᵢᵢ`, exceeds the exact
+        // factor of its estimate several times over.
+        let sc = f.scores.as_ref().unwrap();
+        for i in 0..2 {
+            let u2: f64 = sc
+                .closed
+                .iter()
+                .map(|(b, m)| (b[i] - m[(i, 0)] * th[0] - m[(i, 1)] * th[1]).powi(2))
+                .sum();
+            let w: f64 = sc.closed.iter().map(|(_, m)| m[(i, i)]).sum();
+            let exact = truth[(i, i)] / sigma[(i, i)];
+            assert!(
+                u2 / w > 3.0 * exact,
+                "θ_{}: score factor {}, exact {exact}",
+                i + 1,
+                u2 / w
+            );
+        }
+    }
+
+    /// Replications of a short regression (30 blocks, as a 30 min run has of 60 s):
+    /// `(fraction of bars widened, ±2σ coverage of the reported bars)` over `reps`
+    /// runs of two parameters, noise `k` times the model's.
+    fn replicate(k: f64, reps: u64) -> (f64, f64) {
+        let (s, theta) = (0.5, [3.0, -1.0]);
+        let noise = Normal::new(0.0, k * s).unwrap();
+        let s_llt = Mat::from_fn(1, 1, |_, _| s * s).llt(Side::Lower).unwrap();
+        let (mut widened, mut covered, mut n) = (0, 0, 0);
+        for rep in 0..reps {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 + rep);
+            let mut f = ThetaFilter::calibrated(2, 1e4, 10.0, 0.05);
+            let mut th = vec![0.0; 2];
+            for i in 0..300 {
+                let a: f64 = rng.random_range(-1.0..1.0);
+                let b: f64 = rng.random_range(-1.0..1.0);
+                let h = Mat::from_fn(1, 2, |_, j| if j == 0 { a } else { a + b });
+                let e = [h[(0, 0)] * theta[0] + h[(0, 1)] * theta[1] + noise.sample(&mut rng)];
+                f.update(i as f64, &mut th, &e, h.as_ref(), &s_llt).unwrap();
+            }
+            let (sd, model) = (f.std(&th), f.model_std());
+            for i in 0..2 {
+                widened += usize::from(sd[i] > model[i]);
+                covered += usize::from((th[i] - theta[i]).abs() <= 2.0 * sd[i]);
+                n += 1;
+            }
+        }
+        (widened as f64 / n as f64, covered as f64 / n as f64)
+    }
+
+    /// When the model is right the test widens about `α` of the bars (not the half
+    /// whose `λ` falls above 1 by chance), and the bars cover about 95 %; when the
+    /// noise is twice the model's it widens nearly all and restores the coverage
+    /// that the model's bars (±2σ of half the true spread: 68 %) lose. 500
+    /// replications give 1000 bars: a binomial proportion near 0.05 has a standard
+    /// deviation of 0.007 and one near 0.95 of 0.007, so the bounds are about four
+    /// of them from the nominal values (and from what `max(1, λ)` would give).
+    #[test]
+    fn the_score_test_widens_only_where_the_model_is_wrong() {
+        let (w, cov) = replicate(1.0, 500);
+        eprintln!("model right: widened {w}, coverage {cov}");
+        assert!(
+            (0.02..=0.09).contains(&w),
+            "widened {w} of the bars under the model"
+        );
+        assert!(
+            (0.92..=0.98).contains(&cov),
+            "coverage {cov} under the model"
+        );
+        let (w, cov) = replicate(2.0, 500);
+        eprintln!("noise 2x: widened {w}, coverage {cov}");
+        assert!(w > 0.95, "widened {w} of the bars with twice the noise");
+        assert!(
+            (0.90..=0.98).contains(&cov),
+            "coverage {cov} with twice the noise"
+        );
+    }
+
+    /// Moving the parameters' origin (the current gain's fold) with `θ̂` leaves the
+    /// factors as they were: the residuals `e − H θ` do not depend on the origin.
+    #[test]
+    fn recentring_with_the_estimate_leaves_the_factors() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let s = 0.5;
+        let noise = Normal::new(0.0, 2.0 * s).unwrap();
+        let mut f = ThetaFilter::calibrated(2, 100.0, 10.0, 0.05);
+        let mut th = vec![0.0; 2];
+        let s_llt = Mat::from_fn(1, 1, |_, _| s * s).llt(Side::Lower).unwrap();
+        for i in 0..200 {
+            let h = Mat::from_fn(1, 2, |_, _| rng.random_range(-1.0..1.0));
+            let e = [h[(0, 0)] * 3.0 - h[(0, 1)] + noise.sample(&mut rng)];
+            f.update(i as f64, &mut th, &e, h.as_ref(), &s_llt).unwrap();
+        }
+        let before = f.variance_checks(&th);
+        let shift = [0.7, -0.2];
+        f.recentre(&shift);
+        let moved: Vec<f64> = th.iter().zip(shift).map(|(t, d)| t - d).collect();
+        let after = f.variance_checks(&moved);
+        for i in 0..2 {
+            // Round-off of sums of a few hundred terms of size 1e2.
+            assert!(
+                (before[i].lambda - after[i].lambda).abs() < 1e-9 * before[i].lambda,
+                "{before:?} against {after:?}"
+            );
+            assert_eq!(before[i].dof, after[i].dof);
+        }
+        assert!(
+            before[0].lambda > 1.5,
+            "twice the noise: λ = {}",
+            before[0].lambda
+        );
     }
 }

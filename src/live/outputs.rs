@@ -209,7 +209,10 @@ impl Session {
         obs.c_hat(&mut chat);
         obs.variance(&mut var);
         let theta_std = self.asm.theta_std();
-        let lambda = self.asm.theta_variance_factors();
+        let checks = self.asm.theta_variance_checks();
+        let lambda: Vec<f64> = checks.iter().map(|c| c.lambda).collect();
+        let dof: Vec<f64> = checks.iter().map(|c| c.dof).collect();
+        let model_std = self.asm.theta_model_std();
         let sources: Vec<[f64; 2]> = self
             .asm
             .model()
@@ -231,6 +234,8 @@ impl Session {
             variance: &var,
             theta_std: &theta_std,
             theta_variance_factor: &lambda,
+            theta_variance_dof: &dof,
+            theta_model_std: &model_std,
             sources: &sources,
             truth: None,
         });

@@ -17,6 +17,7 @@ use faer::Mat;
 
 use super::strategy::PlanContext;
 use super::theta_info::{add_theta_information, theta_std_of};
+use crate::estimation::two_stage::VarianceFactor;
 use crate::estimation::{AdaptiveObserver, Covariance, CurrentGain, ObserverError};
 use crate::process::{open_loop_psi, Operators, ProcessModel};
 use crate::scenario::Scenario;
@@ -184,9 +185,24 @@ impl Assimilator {
 
     /// `λᵢ` of the error bars (`estimation::two_stage`); all 1 under `gradient`.
     pub fn theta_variance_factors(&self) -> Vec<f64> {
+        self.theta_variance_checks()
+            .iter()
+            .map(|c| c.lambda)
+            .collect()
+    }
+
+    /// `(λᵢ, νᵢ)` of the error bars (`estimation::two_stage`); λ = 1, ν = 0 under
+    /// `gradient`.
+    pub fn theta_variance_checks(&self) -> Vec<VarianceFactor> {
         let mut l = match &self.obs.theta_filter {
-            Some(f) => f.variance_factors(),
-            None => vec![1.0; self.obs.theta_hat.len()],
+            Some(f) => f.variance_checks(&self.obs.theta_hat),
+            None => vec![
+                VarianceFactor {
+                    lambda: 1.0,
+                    dof: 0.0
+                };
+                self.obs.theta_hat.len()
+            ],
         };
         l.truncate(self.n_theta);
         l

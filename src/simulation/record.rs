@@ -49,6 +49,10 @@ pub struct StepRecord<'a> {
     /// `λᵢ`, the variance factor the error bars were widened by (`σᵢ` is the model's
     /// times `√max(1, λᵢ)`; `estimation::two_stage`), dimensionless; 1 without it.
     pub theta_variance_factor: &'a [f64],
+    /// `νᵢ`, the effective number of score blocks behind `λᵢ` (0 where none).
+    pub theta_variance_dof: &'a [f64],
+    /// The model's own `σ(θ̂ᵢ)` (`theta_std` before the score test's widening).
+    pub theta_model_std: &'a [f64],
     /// Position `ξ_i(t)` of each source, m.
     pub sources: &'a [[f64; 2]],
     /// The truth and the errors against it; `None` in `live`.

@@ -174,9 +174,12 @@ impl AdaptiveObserver {
             let prior = settings.theta_prior_std.unwrap_or(1.0);
             match settings.theta_error_bars {
                 ErrorBars::Model => ThetaFilter::new(n_theta, prior),
-                ErrorBars::Calibrated => {
-                    ThetaFilter::calibrated(n_theta, prior, settings.score_block_s)
-                }
+                ErrorBars::Calibrated => ThetaFilter::calibrated(
+                    n_theta,
+                    prior,
+                    settings.score_block_s,
+                    settings.score_test_alpha,
+                ),
             }
         });
         Self {
@@ -332,6 +335,6 @@ impl AdaptiveObserver {
 
     /// `σ(θ̂)` under `kalman`: `sqrt(diag Σ_θ)`; `None` under `gradient`.
     pub fn theta_std(&self) -> Option<Vec<f64>> {
-        self.theta_filter.as_ref().map(|f| f.std())
+        self.theta_filter.as_ref().map(|f| f.std(&self.theta_hat))
     }
 }

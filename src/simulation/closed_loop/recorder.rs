@@ -74,10 +74,11 @@ impl Recorder {
     }
 
     /// `(‖θ − θ̂‖, ‖c − ĉ‖, ‖χ₃‖)`, with `ĉ` into the workspace.
-    fn errors(&mut self, obs: &AdaptiveObserver, truth: &Truth) -> (f64, f64, f64) {
+    fn errors(&mut self, asm: &Assimilator, truth: &Truth) -> (f64, f64, f64) {
+        let obs = asm.observer();
         obs.c_hat(&mut self.chat);
         let norm = |it: &mut dyn Iterator<Item = f64>| it.map(|d| d.powi(2)).sum::<f64>().sqrt();
-        let te = norm(&mut truth.theta.iter().zip(&obs.theta_hat).map(|(a, b)| a - b));
+        let te = norm(&mut truth.theta.iter().zip(asm.theta_hat()).map(|(a, b)| a - b));
         let ce = norm(&mut truth.c.iter().zip(&self.chat).map(|(a, b)| a - b));
         let chi = norm(&mut (0..truth.c.len()).map(|i| chi3(obs, &truth.c, &truth.theta, i)));
         (te, ce, chi)
@@ -95,7 +96,7 @@ impl Recorder {
     ) {
         let obs = asm.observer();
         if k == 0 {
-            self.prev_err = self.errors(obs, truth);
+            self.prev_err = self.errors(asm, truth);
         }
         let (c, theta) = (&truth.c, &truth.theta);
         if k % self.record_every == 0 || k == self.steps {
@@ -104,7 +105,10 @@ impl Recorder {
             obs.variance(&mut var);
             let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, theta, i)).collect();
             let theta_std = asm.theta_std();
-            let lambda = asm.theta_variance_factors();
+            let checks = asm.theta_variance_checks();
+            let lambda: Vec<f64> = checks.iter().map(|c| c.lambda).collect();
+            let dof: Vec<f64> = checks.iter().map(|c| c.dof).collect();
+            let model_std = asm.theta_model_std();
             let sources: Vec<[f64; 2]> =
                 truth.model.sources.iter().map(|s| s.position(t)).collect();
             let err = self.prev_err;
@@ -123,6 +127,8 @@ impl Recorder {
                 variance: &var,
                 theta_std: &theta_std,
                 theta_variance_factor: &lambda,
+                theta_variance_dof: &dof,
+                theta_model_std: &model_std,
                 sources: &sources,
                 truth: Some(StepTruth {
                     theta,
@@ -163,7 +169,7 @@ impl Recorder {
     ) {
         // `t + dt` as the loop has always summed it (the records' `t` column).
         let (dt, tn) = (self.dt, k as f64 * self.dt + self.dt);
-        let err = self.errors(asm.observer(), truth);
+        let err = self.errors(asm, truth);
         let (sm, pe) = (&mut self.summary, self.prev_err);
         sm.theta_error_integral += 0.5 * dt * (pe.0 + err.0);
         sm.concentration_error_integral += 0.5 * dt * (pe.1 + err.1);
