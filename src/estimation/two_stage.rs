@@ -25,35 +25,34 @@
 //!
 //! `Σ_θ` is exact only when the observer's model is: a forecast current, a frozen
 //! limiter or oil already on the water at `t = 0` make it overconfident. The filter
-//! therefore checks its own scores, as a weighted least-squares fit scales its
-//! covariance by the reduced χ² of its residuals (the a-posteriori variance factor;
-//! Mehra 1970 for the innovations of a Kalman filter). The innovation of the augmented
-//! filter `r = e − H θ̂` has covariance `S_a = S + H Σ_θ Hᵀ` under the model, so the
-//! score of θᵢ, `uᵢ = (Hᵀ S_a⁻¹ r)ᵢ`, has variance `wᵢ = (Hᵀ S_a⁻¹ H)ᵢᵢ`. By Woodbury,
-//! with `M = Hᵀ S⁻¹ H`, `g = Hᵀ S⁻¹ r` and `Λ' = Λ + M`,
-//!
-//! ```text
-//! u = Λ Λ'⁻¹ g = Λ d,   w = diag(Λ − Λ Λ'⁻¹ Λ)        (d: the step of θ̂)
-//! ```
+//! therefore checks its fit against its readings, as a regression checks its
+//! covariance against its residuals. Under the model the z-residuals are a regression
+//! on θ, `e_k = H_k θ + ε_k` with `ε_k ~ N(0, S_k)` independent (the innovations of the
+//! bias-free filter), and `θ̂` is its generalised least-squares fit with the prior. Its
+//! scores at the fit, `s_k = H_kᵀ S_k⁻¹ (e_k − H_k θ̂) = b_k − M_k θ̂` with
+//! `b_k = H_kᵀ S_k⁻¹ e_k` and `M_k = H_kᵀ S_k⁻¹ H_k`, are what the readings still say
+//! about θ.
 //!
 //! Model errors are correlated in time (one pass over a plume sees one mis-placed
-//! slick), so the scores are summed over blocks of `block_s` seconds (batch means):
-//! `U_b = Σ_block u`, `W_b = Σ_block (Λ − Λ Λ'⁻¹ Λ)` (the scores' covariance, full
-//! `N_θ × N_θ`), and `E[U_b U_bᵀ] = W_b` under the model because its innovations are
-//! white.
+//! slick), so the scores are summed over blocks of `block_s` seconds: the filter keeps
+//! `B_b = Σ_block b_k` and `M_b = Σ_block M_k` (`N_θ + N_θ²` numbers a block), from which
+//! `S_b = B_b − M_b θ̂` follows at any later `θ̂`.
 //!
-//! A score is not an error, though: `θ̂ − θ ≈ Σ_θ Σ_b U_b`, so a misfit that looks like a
-//! change of θ₃ alone puts score on θ₁ wherever their columns overlap (ship C's plume
-//! beside ship A's) and none on `θ̂₁`. The variance factor of `θ̂ᵢ` is therefore taken
-//! on the scores mapped to its error, as the sandwich (robust, Huber–White)
-//! covariance `Σ_θ (Σ_b U_b U_bᵀ) Σ_θ` does, over its model value:
+//! A score is not an error, though: `θ̂ − θ ≈ Σ_θ Σ_b S_b(θ)`, so a misfit that looks
+//! like a change of θ₃ alone puts score on θ₁ wherever their columns overlap (ship C's
+//! plume beside ship A's) and none on `θ̂₁`. The variance factor of `θ̂ᵢ` is therefore
+//! taken on the scores mapped to its error, as the cluster-robust (sandwich,
+//! Liang–Zeger 1986) covariance `Σ_θ (Σ_b S_b S_bᵀ) Σ_θ` does, over its value under the
+//! model. With the prior, `E[S_b S_bᵀ] = M_b − M_b Σ_θ M_b` there (the fit absorbs part
+//! of each block: the leverage), so
 //!
 //! ```text
-//! a_b = (Σ_θ U_b)ᵢ,   v_b = (Σ_θ W_b Σ_θ)ᵢᵢ,   λᵢ = Σ a_b² / Σ v_b,   νᵢ = (Σ v_b)² / Σ v_b²
+//! a_b = (Σ_θ S_b)ᵢ,   v_b = (Σ_θ (M_b − M_b Σ_θ M_b) Σ_θ)ᵢᵢ,
+//! λᵢ = Σ_b a_b² / Σ_b v_b,   νᵢ = (Σ_b v_b)² / Σ_b v_b²
 //! ```
 //!
-//! over the closed blocks, with the current `Σ_θ`. Under the model each `a_b` is
-//! `N(0, v_b)`, so `νᵢ λᵢ` is spread as `χ²` on `νᵢ` degrees of freedom (Satterthwaite's
+//! over the closed blocks, with the current `θ̂` and `Σ_θ`: `E[λᵢ] = 1` under the model,
+//! and `νᵢ λᵢ` is spread about as `χ²` on `νᵢ` degrees of freedom (Satterthwaite's
 //! effective number of blocks: a few where a source was crossed a few times).
 //!
 //! The reported standard deviation is `σᵢ √λᵢ` where the data reject the model,
@@ -62,6 +61,10 @@
 //! (`α`, `observer.score_test_alpha`). Widening by `max(1, λᵢ)` instead would widen
 //! every bar whose `λᵢ` fell above 1 by chance, about half of them. `θ̂` and `Λ`, and so
 //! the estimate and the cost map's prior, do not change.
+//!
+//! The current gain's fold (`estimation::current_gain`) moves its parameters' origin
+//! after every step; [`ThetaFilter::recentre`] moves the stored `B_b` with it, so that
+//! `e − H θ` and the factors stay the same.
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, MatRef, Side};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
@@ -83,7 +86,7 @@ pub fn add_information(
 pub struct ThetaFilter {
     /// `Λ = Σ_θ⁻¹`, `N_θ × N_θ`, in the inverse unit of θ squared.
     pub info: Mat<f64>,
-    /// The scores' batch means (module docs); `None`: the model's `Σ_θ` is reported.
+    /// The scores' block sums (module docs); `None`: the model's `Σ_θ` is reported.
     pub scores: Option<ScoreCheck>,
 }
 
@@ -636,5 +639,27 @@ mod tests {
             "twice the noise: λ = {}",
             before[0].lambda
         );
+    }
+
+    /// The test's threshold is the `χ²_ν(0.95)` quantile of the tables (Abramowitz
+    /// and Stegun, Table 26.8, to the 4 digits given): the bar is kept just below it
+    /// and widened just above.
+    #[test]
+    fn the_test_rejects_above_the_tabulated_chi_square_quantile() {
+        for (nu, q) in [(1.0, 3.8415), (3.0, 7.8147), (10.0, 18.3070)] {
+            let at = |x: f64| VarianceFactor {
+                lambda: x / nu,
+                dof: nu,
+            };
+            assert!(!at(q * 0.999).rejects(0.05), "ν = {nu}: kept below {q}");
+            assert!(at(q * 1.001).rejects(0.05), "ν = {nu}: widened above {q}");
+            assert_eq!(at(q * 0.999).widening(0.05), 1.0);
+            assert_eq!(at(q * 1.001).widening(0.05), q * 1.001 / nu);
+        }
+        let none = VarianceFactor {
+            lambda: 50.0,
+            dof: 0.0,
+        };
+        assert!(!none.rejects(0.05), "no block, no test");
     }
 }
