@@ -59,7 +59,8 @@
 //! `νᵢ λᵢ > χ²_{νᵢ}(1 − α)`, and the model's `σᵢ` where they do not: never tighter than
 //! the model's, and no wider when the model is right but for the test's false alarms
 //! (`α`, `observer.score_test_alpha`). Widening by `max(1, λᵢ)` instead would widen
-//! every bar whose `λᵢ` fell above 1 by chance, about half of them. `θ̂` and `Λ`, and so
+//! every bar whose `λᵢ` fell above 1 by chance: `P(χ²_ν > ν)`, 39 % of them at 3 blocks
+//! and 47 % at 30. `θ̂` and `Λ`, and so
 //! the estimate and the cost map's prior, do not change.
 //!
 //! The current gain's fold (`estimation::current_gain`) moves its parameters' origin
@@ -549,19 +550,20 @@ mod tests {
         }
     }
 
-    /// Replications of a short regression (30 blocks, as a 30 min run has of 60 s):
-    /// `(fraction of bars widened, ±2σ coverage of the reported bars)` over `reps`
-    /// runs of two parameters, noise `k` times the model's.
-    fn replicate(k: f64, reps: u64) -> (f64, f64) {
+    /// Replications of a short regression of `n` readings, one a second, in blocks of
+    /// 10 s (`n = 300`: 30 blocks, as a 30 min run has of 60 s): `(fraction of bars
+    /// widened, ±2σ coverage of the reported bars)` over `reps` runs of two
+    /// parameters, noise `k` times the model's.
+    fn replicate(k: f64, n: usize, reps: u64) -> (f64, f64) {
         let (s, theta) = (0.5, [3.0, -1.0]);
         let noise = Normal::new(0.0, k * s).unwrap();
         let s_llt = Mat::from_fn(1, 1, |_, _| s * s).llt(Side::Lower).unwrap();
-        let (mut widened, mut covered, mut n) = (0, 0, 0);
+        let (mut widened, mut covered, mut bars) = (0, 0, 0);
         for rep in 0..reps {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 + rep);
             let mut f = ThetaFilter::calibrated(2, 1e4, 10.0, 0.05);
             let mut th = vec![0.0; 2];
-            for i in 0..300 {
+            for i in 0..n {
                 let a: f64 = rng.random_range(-1.0..1.0);
                 let b: f64 = rng.random_range(-1.0..1.0);
                 let h = Mat::from_fn(1, 2, |_, j| if j == 0 { a } else { a + b });
@@ -572,10 +574,10 @@ mod tests {
             for i in 0..2 {
                 widened += usize::from(sd[i] > model[i]);
                 covered += usize::from((th[i] - theta[i]).abs() <= 2.0 * sd[i]);
-                n += 1;
+                bars += 1;
             }
         }
-        (widened as f64 / n as f64, covered as f64 / n as f64)
+        (widened as f64 / bars as f64, covered as f64 / bars as f64)
     }
 
     /// When the model is right the test widens about `α` of the bars (not the half
@@ -587,17 +589,21 @@ mod tests {
     /// of them from the nominal values (and from what `max(1, λ)` would give).
     #[test]
     fn the_score_test_widens_only_where_the_model_is_wrong() {
-        let (w, cov) = replicate(1.0, 500);
-        eprintln!("model right: widened {w}, coverage {cov}");
-        assert!(
-            (0.02..=0.09).contains(&w),
-            "widened {w} of the bars under the model"
-        );
-        assert!(
-            (0.92..=0.98).contains(&cov),
-            "coverage {cov} under the model"
-        );
-        let (w, cov) = replicate(2.0, 500);
+        // 30 blocks, and 3 (a source crossed three times): the level holds with few
+        // blocks too.
+        for n in [300, 30] {
+            let (w, cov) = replicate(1.0, n, 500);
+            eprintln!("model right, {n} readings: widened {w}, coverage {cov}");
+            assert!(
+                (0.02..=0.09).contains(&w),
+                "{n} readings: widened {w} of the bars under the model"
+            );
+            assert!(
+                (0.92..=0.98).contains(&cov),
+                "{n} readings: coverage {cov} under the model"
+            );
+        }
+        let (w, cov) = replicate(2.0, 300, 500);
         eprintln!("noise 2x: widened {w}, coverage {cov}");
         assert!(w > 0.95, "widened {w} of the bars with twice the noise");
         assert!(
