@@ -3,6 +3,7 @@
 pub mod covariance;
 pub mod current_gain;
 mod observer;
+pub mod score_check;
 mod settings;
 pub mod two_stage;
 

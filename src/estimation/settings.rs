@@ -37,8 +37,9 @@ pub enum ThetaUpdate {
 pub enum ErrorBars {
     /// `σ` of the model's `Σ_θ`: exact when the observer's model is the truth's.
     Model,
-    /// The model's `σ` widened by the scores' variance factor `√max(1, λᵢ)`, which the
-    /// data estimate (batch means over `score_block_s`): what a responder should read.
+    /// The model's `σ`, widened by `√λᵢ` where the readings' scores (block sums over
+    /// `score_block_s`) reject the model at level `score_test_alpha`
+    /// (`estimation::score_check`): what a responder should read.
     #[default]
     Calibrated,
 }
@@ -76,7 +77,7 @@ pub struct ObserverSettings {
     pub theta_prior_std: Option<f64>,
     /// Under `kalman`: `calibrated` (default) or `model` error bars (`ErrorBars`).
     pub theta_error_bars: ErrorBars,
-    /// Block length of the scores' batch means for `calibrated` error bars, s. Longer
+    /// Block length of the scores' block sums for `calibrated` error bars, s. Longer
     /// than one pass over a plume (a 250 m area at 10 m/s takes 25 s), so that the
     /// correlated readings of one pass fall in one block; short enough for tens of
     /// blocks in a run.

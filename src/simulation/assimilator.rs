@@ -17,7 +17,7 @@ use faer::Mat;
 
 use super::strategy::PlanContext;
 use super::theta_info::{add_theta_information, theta_std_of};
-use crate::estimation::two_stage::VarianceFactor;
+use crate::estimation::score_check::VarianceFactor;
 use crate::estimation::{AdaptiveObserver, Covariance, CurrentGain, ObserverError};
 use crate::process::{open_loop_psi, Operators, ProcessModel};
 use crate::scenario::Scenario;
@@ -171,8 +171,8 @@ impl Assimilator {
         self.gain.as_ref().map(CurrentGain::k)
     }
 
-    /// The model's own `σ(θ̂)`: [`Self::theta_std`] without the batch-means widening
-    /// (`estimation::two_stage`), in the unit of θ; the same as it under `gradient` and
+    /// The model's own `σ(θ̂)`: [`Self::theta_std`] without the score check's widening
+    /// (`estimation::score_check`), in the unit of θ; the same as it under `gradient` and
     /// under `model` error bars.
     pub fn theta_model_std(&self) -> Vec<f64> {
         let mut s = match &self.obs.theta_filter {
@@ -183,7 +183,7 @@ impl Assimilator {
         s
     }
 
-    /// `λᵢ` of the error bars (`estimation::two_stage`); all 1 under `gradient`.
+    /// `λᵢ` of the error bars (`estimation::score_check`); all 1 under `gradient`.
     pub fn theta_variance_factors(&self) -> Vec<f64> {
         self.theta_variance_checks()
             .iter()

@@ -44,7 +44,7 @@ pub enum Metric {
     #[value(name = "theta_coverage_end")]
     ThetaCoverageEnd,
     /// [`Metric::ThetaCoverageT600`] with the model's own `σᵢ` (`√diag Σ_θ`, before
-    /// the batch-means widening of `estimation::two_stage`).
+    /// the score check's widening, `estimation::score_check`).
     #[value(name = "theta_model_coverage_t600")]
     ThetaModelCoverageT600,
     /// [`Metric::ThetaCoverageEnd`] with the model's own `σᵢ`.

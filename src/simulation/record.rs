@@ -46,8 +46,9 @@ pub struct StepRecord<'a> {
     /// measurements carried through the observer's sensitivities `Ψ` (20), with the
     /// cost map's prior variance `σ_θ²` (`costmap.prior_theta_variance`).
     pub theta_std: &'a [f64],
-    /// `λᵢ`, the variance factor the error bars were widened by (`σᵢ` is the model's
-    /// times `√max(1, λᵢ)`; `estimation::two_stage`), dimensionless; 1 without it.
+    /// `λᵢ`, the variance factor of the score check (`σᵢ` is the model's times `√λᵢ`
+    /// where its test rejects the model; `estimation::score_check`), dimensionless; 1
+    /// without it.
     pub theta_variance_factor: &'a [f64],
     /// `νᵢ`, the effective number of score blocks behind `λᵢ` (0 where none).
     pub theta_variance_dof: &'a [f64],
@@ -112,7 +113,7 @@ pub struct RunSummary {
     /// `σ(θ̂ᵢ)` at the end, g s⁻¹ ([`StepRecord::theta_std`]).
     pub final_theta_std: Vec<f64>,
     /// The model's own `σ(θ̂ᵢ)` at the end, g s⁻¹: [`Self::final_theta_std`] before the
-    /// batch-means widening (`estimation::two_stage`).
+    /// score check's widening (`estimation::score_check`).
     pub final_theta_model_std: Vec<f64>,
     /// Per source: the first `t` (s after estimation starts) from which
     /// `|θ̂ᵢ − θᵢ| ≤ 0.1 |θᵢ|` holds for the rest of the run; `None` if it does not hold
@@ -127,7 +128,7 @@ pub struct RunSummary {
     /// The same at the end of the run.
     pub theta_coverage_end: Option<f64>,
     /// [`Self::theta_coverage_t600`] with the model's own `σᵢ = √(Σ_θ)ᵢᵢ`, before the
-    /// batch-means widening (`estimation::two_stage`): how often the bars would hold
+    /// score check's widening (`estimation::score_check`): how often the bars would hold
     /// without it. Equal to the reported coverage under `theta_error_bars = "model"`
     /// and under `gradient`.
     pub theta_model_coverage_t600: Option<f64>,
