@@ -76,6 +76,12 @@ pub struct VarianceFactor {
 }
 
 impl VarianceFactor {
+    /// No check: no block yet, or no score check at all (`λ = 1`, `ν = 0`).
+    pub const NONE: Self = Self {
+        lambda: 1.0,
+        dof: 0.0,
+    };
+
     /// Whether the data reject the model's bar at level `alpha`: `ν λ` above the
     /// `1 − α` quantile of `χ²_ν` (module docs). Never with no block (`ν = 0`).
     pub fn rejects(&self, alpha: f64) -> bool {
@@ -184,10 +190,7 @@ impl ScoreCheck {
                         dof: v[i] * v[i] / v2[i],
                     }
                 } else {
-                    VarianceFactor {
-                        lambda: 1.0,
-                        dof: 0.0,
-                    }
+                    VarianceFactor::NONE
                 }
             })
             .collect()

@@ -156,13 +156,9 @@ impl ThetaFilter {
     /// `(λᵢ, νᵢ)` of the error bars (module docs); λ = 1, ν = 0 without the score
     /// check or where `Λ` is not positive definite.
     pub fn variance_checks(&self, theta_hat: &[f64]) -> Vec<VarianceFactor> {
-        let none = VarianceFactor {
-            lambda: 1.0,
-            dof: 0.0,
-        };
         match (&self.scores, self.sigma()) {
             (Some(sc), Some(sigma)) => sc.factors(theta_hat, sigma.as_ref()),
-            _ => vec![none; self.info.nrows()],
+            _ => vec![VarianceFactor::NONE; self.info.nrows()],
         }
     }
 

@@ -196,13 +196,7 @@ impl Assimilator {
     pub fn theta_variance_checks(&self) -> Vec<VarianceFactor> {
         let mut l = match &self.obs.theta_filter {
             Some(f) => f.variance_checks(&self.obs.theta_hat),
-            None => vec![
-                VarianceFactor {
-                    lambda: 1.0,
-                    dof: 0.0
-                };
-                self.obs.theta_hat.len()
-            ],
+            None => vec![VarianceFactor::NONE; self.obs.theta_hat.len()],
         };
         l.truncate(self.n_theta);
         l
