@@ -38,13 +38,12 @@
 //! the model's, and no wider when the model is right but for the test's false alarms
 //! (`α`, `observer.score_test_alpha`). Widening by `max(1, λᵢ)` instead would widen
 //! every bar whose `λᵢ` fell above 1 by chance: `P(χ²_ν > ν)`, 39 % of them at 3 blocks
-//! and 47 % at 30. `θ̂` and `Λ`, and so
-//! the estimate and the cost map's prior, do not change.
+//! and 47 % at 30. `θ̂` and `Λ`, and so the estimate and the cost map's prior, do not
+//! change.
 //!
 //! The current gain's fold (`estimation::current_gain`) moves its parameters' origin
 //! after every step; [`super::two_stage::ThetaFilter::recentre`] moves the stored `B_b`
-//! with it, so that
-//! `e − H θ` and the factors stay the same.
+//! with it, so that `e − H θ` and the factors stay the same.
 use faer::{Mat, MatRef};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
@@ -157,7 +156,7 @@ impl ScoreCheck {
     }
 
     /// `(B_b, M_b)` of the closed blocks, oldest first.
-    pub fn blocks(&self) -> &[(Vec<f64>, Mat<f64>)] {
+    pub(crate) fn blocks(&self) -> &[(Vec<f64>, Mat<f64>)] {
         &self.closed
     }
 

@@ -84,7 +84,7 @@ pub struct ObserverSettings {
     pub score_block_s: f64,
     /// The false-alarm probability of the score test for `calibrated` error bars,
     /// dimensionless: a bar is widened only where its variance factor exceeds the
-    /// `1 − α` quantile of its `χ²` spread under the model (`estimation::two_stage`).
+    /// `1 − α` quantile of its `χ²` spread under the model (`estimation::score_check`).
     /// 0.05, the conventional level: when the model is right, 95 % of the bars are
     /// the model's.
     pub score_test_alpha: f64,

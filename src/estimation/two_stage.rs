@@ -31,15 +31,17 @@ use faer::{Mat, MatRef, Side};
 
 use super::score_check::{ScoreCheck, VarianceFactor};
 
-/// `Λ += Hᵀ S⁻¹ H`, with `S` given by its Cholesky factor; returns `S⁻¹ H` (`m × N_θ`).
+/// `Λ += M`, `M = Hᵀ S⁻¹ H`, with `S` given by its Cholesky factor; returns `S⁻¹ H`
+/// (`m × N_θ`) and `M`.
 pub fn add_information(
     info: &mut Mat<f64>,
     h: MatRef<'_, f64>,
     s_llt: &faer::linalg::solvers::Llt<f64>,
-) -> Mat<f64> {
+) -> (Mat<f64>, Mat<f64>) {
     let sih = s_llt.solve(h);
-    *info += h.transpose() * &sih;
-    sih
+    let m = h.transpose() * &sih;
+    *info += &m;
+    (sih, m)
 }
 
 /// The leak rates' part of the filter: the information `Λ = Σ_θ⁻¹` of `θ̂` (which the
@@ -48,7 +50,7 @@ pub fn add_information(
 pub struct ThetaFilter {
     /// `Λ = Σ_θ⁻¹`, `N_θ × N_θ`, in the inverse unit of θ squared.
     pub info: Mat<f64>,
-    /// The scores' block sums (module docs); `None`: the model's `Σ_θ` is reported.
+    /// The scores' block sums (`score_check`); `None`: the model's `Σ_θ` is reported.
     pub scores: Option<ScoreCheck>,
 }
 
@@ -81,7 +83,7 @@ impl ThetaFilter {
     }
 
     /// As [`Self::new`], reporting error bars checked on the scores' block sums
-    /// over blocks of `block_s` seconds, tested at level `alpha` (module docs).
+    /// over blocks of `block_s` seconds, tested at level `alpha` (`score_check`).
     pub fn calibrated(p: usize, prior_std: f64, block_s: f64, alpha: f64) -> Self {
         Self {
             scores: Some(ScoreCheck::new(p, block_s, alpha)),
@@ -108,7 +110,7 @@ impl ThetaFilter {
             "H has {p} columns, θ̂ {} entries",
             theta_hat.len()
         );
-        let sih = add_information(&mut self.info, h, s_llt);
+        let (sih, mut mk) = add_information(&mut self.info, h, s_llt);
         // g = Hᵀ S⁻¹ (e − H θ̂) = (S⁻¹H)ᵀ (e − H θ̂).
         let mut g = Mat::<f64>::zeros(p, 1);
         for k in 0..m {
@@ -126,12 +128,11 @@ impl ThetaFilter {
             theta_hat[j] += d[(j, 0)];
         }
         if let Some(sc) = self.scores.as_mut() {
-            // b = Hᵀ S⁻¹ e = (S⁻¹H)ᵀ e and M = Hᵀ S⁻¹ H.
+            // b = Hᵀ S⁻¹ e = (S⁻¹H)ᵀ e, beside the update's M = Hᵀ S⁻¹ H.
             let b: Vec<f64> = (0..p)
                 .map(|j| (0..m).map(|k| sih[(k, j)] * e[k]).sum())
                 .collect();
-            let mut mk = h.transpose() * &sih;
-            // Symmetric up to round-off; keep it exactly so.
+            // M is symmetric up to round-off; the blocks keep it exactly so.
             for i in 0..p {
                 for j in 0..i {
                     let v = 0.5 * (mk[(i, j)] + mk[(j, i)]);
@@ -144,21 +145,19 @@ impl ThetaFilter {
         Ok(())
     }
 
-    /// `λᵢ`, the variance factors of the error bars (module docs); all 1 without the
-    /// score check.
-    pub fn variance_factors(&self, theta_hat: &[f64]) -> Vec<f64> {
-        self.variance_checks(theta_hat)
-            .iter()
-            .map(|f| f.lambda)
-            .collect()
-    }
-
-    /// `(λᵢ, νᵢ)` of the error bars (module docs); λ = 1, ν = 0 without the score
+    /// `(λᵢ, νᵢ)` of the error bars (`score_check`); λ = 1, ν = 0 without the score
     /// check or where `Λ` is not positive definite.
     pub fn variance_checks(&self, theta_hat: &[f64]) -> Vec<VarianceFactor> {
-        match (&self.scores, self.sigma()) {
-            (Some(sc), Some(sigma)) => sc.factors(theta_hat, sigma.as_ref()),
-            _ => vec![VarianceFactor::NONE; self.info.nrows()],
+        match self.sigma() {
+            Some(sigma) => self.checks_at(theta_hat, sigma.as_ref()),
+            None => vec![VarianceFactor::NONE; self.info.nrows()],
+        }
+    }
+
+    fn checks_at(&self, theta_hat: &[f64], sigma: MatRef<'_, f64>) -> Vec<VarianceFactor> {
+        match &self.scores {
+            Some(sc) => sc.factors(theta_hat, sigma),
+            None => vec![VarianceFactor::NONE; self.info.nrows()],
         }
     }
 
@@ -191,14 +190,69 @@ impl ThetaFilter {
     }
 
     /// The reported `σᵢ √λᵢ` where the score test rejects the model and `σᵢ` where it
-    /// does not (module docs): the model's `σᵢ` without the score check.
+    /// does not (`score_check`): the model's `σᵢ` without the score check.
     pub fn std(&self, theta_hat: &[f64]) -> Vec<f64> {
+        self.bars(theta_hat).std
+    }
+
+    /// Every parameter's error bar at `θ̂`, from one `Σ_θ`.
+    pub fn bars(&self, theta_hat: &[f64]) -> ThetaBars {
+        let p = self.info.nrows();
+        let Some(sigma) = self.sigma() else {
+            return ThetaBars::model(vec![f64::NAN; p]);
+        };
+        let model_std: Vec<f64> = (0..p).map(|i| sigma[(i, i)].sqrt()).collect();
+        let checks = self.checks_at(theta_hat, sigma.as_ref());
         let alpha = self.scores.as_ref().map_or(1.0, |s| s.alpha);
-        self.model_std()
-            .iter()
-            .zip(self.variance_checks(theta_hat))
-            .map(|(s, c)| s * c.widening(alpha).sqrt())
-            .collect()
+        ThetaBars {
+            std: model_std
+                .iter()
+                .zip(&checks)
+                .map(|(s, c)| s * c.widening(alpha).sqrt())
+                .collect(),
+            lambda: checks.iter().map(|c| c.lambda).collect(),
+            dof: checks.iter().map(|c| c.dof).collect(),
+            model_std,
+        }
+    }
+}
+
+/// The error bars of the parameters at one time, in the unit of each: what is
+/// reported, the model's own, and the score check between them (`score_check`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThetaBars {
+    /// The reported `σᵢ`.
+    pub std: Vec<f64>,
+    /// The model's own `σᵢ = √(Σ_θ)ᵢᵢ`.
+    pub model_std: Vec<f64>,
+    /// `λᵢ`, dimensionless (1 without a check).
+    pub lambda: Vec<f64>,
+    /// `νᵢ`, the effective number of blocks behind `λᵢ` (0 without a check).
+    pub dof: Vec<f64>,
+}
+
+impl ThetaBars {
+    /// The model's bars reported as they are (no score check).
+    pub fn model(model_std: Vec<f64>) -> Self {
+        let p = model_std.len();
+        Self {
+            std: model_std.clone(),
+            model_std,
+            lambda: vec![VarianceFactor::NONE.lambda; p],
+            dof: vec![VarianceFactor::NONE.dof; p],
+        }
+    }
+
+    /// The first `p` parameters' bars (the leak rates, before the gain's).
+    pub fn truncate(&mut self, p: usize) {
+        for v in [
+            &mut self.std,
+            &mut self.model_std,
+            &mut self.lambda,
+            &mut self.dof,
+        ] {
+            v.truncate(p);
+        }
     }
 }
 
@@ -224,7 +278,11 @@ mod tests {
             f.update(i as f64, &mut th, &e, h.as_ref(), &s_llt).unwrap();
         }
         let err = th.iter().zip(theta).map(|(a, b)| a - b).collect();
-        (f.variance_factors(&th), err, f.model_std())
+        (
+            f.variance_checks(&th).iter().map(|c| c.lambda).collect(),
+            err,
+            f.model_std(),
+        )
     }
 
     /// Under the model the variance factor is 1, and with noise `k` times the model's
@@ -276,7 +334,7 @@ mod tests {
         }
         // Per block of 10 equal-weight readings: Var(Σ v) = 10 s² + 100 s² against the
         // model's 10 s², so λ → 11 (less the share the estimate absorbs).
-        let l = f.variance_factors(&th)[0];
+        let l = f.variance_checks(&th)[0].lambda;
         assert!(l > 8.0 && l < 14.0, "λ = {l}");
     }
 
@@ -357,6 +415,7 @@ mod tests {
                 .sum();
             let w: f64 = sc.blocks().iter().map(|(_, m)| m[(i, i)]).sum();
             let exact = truth[(i, i)] / sigma[(i, i)];
+            eprintln!("θ_{}: λ {}, score factor {}, exact {exact}", i + 1, checks[i].lambda, u2 / w);
             assert!(
                 u2 / w > 3.0 * exact,
                 "θ_{}: score factor {}, exact {exact}",

@@ -208,11 +208,7 @@ impl Session {
         let (mut chat, mut var) = (vec![0.0; obs.n()], vec![0.0; obs.n()]);
         obs.c_hat(&mut chat);
         obs.variance(&mut var);
-        let theta_std = self.asm.theta_std();
-        let checks = self.asm.theta_variance_checks();
-        let lambda: Vec<f64> = checks.iter().map(|c| c.lambda).collect();
-        let dof: Vec<f64> = checks.iter().map(|c| c.dof).collect();
-        let model_std = self.asm.theta_model_std();
+        let bars = self.asm.theta_bars();
         let sources: Vec<[f64; 2]> = self
             .asm
             .model()
@@ -232,10 +228,10 @@ impl Session {
             limit_hit: false,
             estimate: &chat,
             variance: &var,
-            theta_std: &theta_std,
-            theta_variance_factor: &lambda,
-            theta_variance_dof: &dof,
-            theta_model_std: &model_std,
+            theta_std: &bars.std,
+            theta_variance_factor: &bars.lambda,
+            theta_variance_dof: &bars.dof,
+            theta_model_std: &bars.model_std,
             sources: &sources,
             truth: None,
         });

@@ -17,7 +17,7 @@ use faer::Mat;
 
 use super::strategy::PlanContext;
 use super::theta_info::{add_theta_information, theta_std_of};
-use crate::estimation::score_check::VarianceFactor;
+use crate::estimation::two_stage::ThetaBars;
 use crate::estimation::{AdaptiveObserver, Covariance, CurrentGain, ObserverError};
 use crate::process::{open_loop_psi, Operators, ProcessModel};
 use crate::scenario::Scenario;
@@ -147,17 +147,19 @@ impl Assimilator {
         &self.model
     }
 
-    /// `σ(θ̂)`, in the unit of θ: under `kalman` the filter's `sqrt(diag Σ_θ)`; under
-    /// `gradient` `sqrt(diag info⁻¹)` of the information the readings carried through
-    /// `Ψ` (which the gradient law does not use). NaN where the information is not
+    /// The leak rates' error bars (`estimation::two_stage::ThetaBars`), in g s⁻¹:
+    /// under `kalman` the filter's, the model's `sqrt(diag Σ_θ)` widened where the
+    /// score check rejects the model (`estimation::score_check`); under `gradient`
+    /// `sqrt(diag info⁻¹)` of the information the readings carried through `Ψ` (which
+    /// the gradient law does not use), unwidened. NaN where the information is not
     /// positive definite.
-    pub fn theta_std(&self) -> Vec<f64> {
-        let mut s = self
-            .obs
-            .theta_std()
-            .unwrap_or_else(|| theta_std_of(&self.theta_info));
-        s.truncate(self.n_theta);
-        s
+    pub fn theta_bars(&self) -> ThetaBars {
+        let mut b = match &self.obs.theta_filter {
+            Some(f) => f.bars(&self.obs.theta_hat),
+            None => ThetaBars::model(theta_std_of(&self.theta_info)),
+        };
+        b.truncate(self.n_theta);
+        b
     }
 
     /// `θ̂`, g s⁻¹: the observer's estimate of the leak rates (without the gain's
@@ -169,37 +171,6 @@ impl Assimilator {
     /// The estimated gain `[k_r, k_i]` on the observer's current, when it is estimated.
     pub fn current_gain(&self) -> Option<[f64; 2]> {
         self.gain.as_ref().map(CurrentGain::k)
-    }
-
-    /// The model's own `σ(θ̂)`: [`Self::theta_std`] without the score check's widening
-    /// (`estimation::score_check`), in the unit of θ; the same as it under `gradient` and
-    /// under `model` error bars.
-    pub fn theta_model_std(&self) -> Vec<f64> {
-        let mut s = match &self.obs.theta_filter {
-            Some(f) => f.model_std(),
-            None => theta_std_of(&self.theta_info),
-        };
-        s.truncate(self.n_theta);
-        s
-    }
-
-    /// `λᵢ` of the error bars (`estimation::score_check`); all 1 under `gradient`.
-    pub fn theta_variance_factors(&self) -> Vec<f64> {
-        self.theta_variance_checks()
-            .iter()
-            .map(|c| c.lambda)
-            .collect()
-    }
-
-    /// `(λᵢ, νᵢ)` of the error bars (`estimation::two_stage`); λ = 1, ν = 0 under
-    /// `gradient`.
-    pub fn theta_variance_checks(&self) -> Vec<VarianceFactor> {
-        let mut l = match &self.obs.theta_filter {
-            Some(f) => f.variance_checks(&self.obs.theta_hat),
-            None => vec![VarianceFactor::NONE; self.obs.theta_hat.len()],
-        };
-        l.truncate(self.n_theta);
-        l
     }
 
     /// Record `C(q(t))` (no dropout) for the cost map's past horizon; samples older

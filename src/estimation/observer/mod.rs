@@ -332,9 +332,4 @@ impl AdaptiveObserver {
         // k_P = A P + (A P)ᵀ + Q
         self.p3.predict(cov_ops, self.settings.q(), h);
     }
-
-    /// `σ(θ̂)` under `kalman`: `sqrt(diag Σ_θ)`; `None` under `gradient`.
-    pub fn theta_std(&self) -> Option<Vec<f64>> {
-        self.theta_filter.as_ref().map(|f| f.std(&self.theta_hat))
-    }
 }

@@ -104,11 +104,7 @@ impl Recorder {
             let mut var = vec![0.0; obs.n()];
             obs.variance(&mut var);
             let chi: Vec<f64> = (0..c.len()).map(|i| chi3(obs, c, theta, i)).collect();
-            let theta_std = asm.theta_std();
-            let checks = asm.theta_variance_checks();
-            let lambda: Vec<f64> = checks.iter().map(|c| c.lambda).collect();
-            let dof: Vec<f64> = checks.iter().map(|c| c.dof).collect();
-            let model_std = asm.theta_model_std();
+            let bars = asm.theta_bars();
             let sources: Vec<[f64; 2]> =
                 truth.model.sources.iter().map(|s| s.position(t)).collect();
             let err = self.prev_err;
@@ -125,10 +121,10 @@ impl Recorder {
                 limit_hit: fleet.limit_hit,
                 estimate: &self.chat,
                 variance: &var,
-                theta_std: &theta_std,
-                theta_variance_factor: &lambda,
-                theta_variance_dof: &dof,
-                theta_model_std: &model_std,
+                theta_std: &bars.std,
+                theta_variance_factor: &bars.lambda,
+                theta_variance_dof: &bars.dof,
+                theta_model_std: &bars.model_std,
                 sources: &sources,
                 truth: Some(StepTruth {
                     theta,
@@ -187,10 +183,10 @@ impl Recorder {
         let theta_hat = asm.theta_hat();
         self.accuracy.observe(tn, &truth.theta, theta_hat);
         if mark(600.0) {
-            sm.theta_coverage_t600 =
-                ThetaAccuracy::coverage(&truth.theta, theta_hat, &asm.theta_std());
+            let bars = asm.theta_bars();
+            sm.theta_coverage_t600 = ThetaAccuracy::coverage(&truth.theta, theta_hat, &bars.std);
             sm.theta_model_coverage_t600 =
-                ThetaAccuracy::coverage(&truth.theta, theta_hat, &asm.theta_model_std());
+                ThetaAccuracy::coverage(&truth.theta, theta_hat, &bars.model_std);
         }
         let recorded = (k + 1) % self.record_every == 0;
         if recorded {
@@ -207,11 +203,12 @@ impl Recorder {
     pub(super) fn finish(mut self, asm: &Assimilator, theta: &[f64]) -> RunSummary {
         let obs = asm.observer();
         let sm = &mut self.summary;
-        sm.final_theta_std = asm.theta_std();
+        let bars = asm.theta_bars();
+        sm.final_theta_std = bars.std;
         sm.covariance_repairs = obs.covariance_repairs;
         sm.theta_coverage_end =
             ThetaAccuracy::coverage(theta, asm.theta_hat(), &sm.final_theta_std);
-        sm.final_theta_model_std = asm.theta_model_std();
+        sm.final_theta_model_std = bars.model_std;
         sm.theta_model_coverage_end =
             ThetaAccuracy::coverage(theta, asm.theta_hat(), &sm.final_theta_model_std);
         sm.theta_time_to_10pct = self.accuracy.time_to_10pct();
