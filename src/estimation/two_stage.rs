@@ -415,7 +415,12 @@ mod tests {
                 .sum();
             let w: f64 = sc.blocks().iter().map(|(_, m)| m[(i, i)]).sum();
             let exact = truth[(i, i)] / sigma[(i, i)];
-            eprintln!("θ_{}: λ {}, score factor {}, exact {exact}", i + 1, checks[i].lambda, u2 / w);
+            eprintln!(
+                "θ_{}: λ {}, score factor {}, exact {exact}",
+                i + 1,
+                checks[i].lambda,
+                u2 / w
+            );
             assert!(
                 u2 / w > 3.0 * exact,
                 "θ_{}: score factor {}, exact {exact}",
